@@ -1,0 +1,119 @@
+#pragma once
+// The run's configuration: every setting is a PETSc option, read once at start-up into this typed,
+// validated struct. Modules read their options in PetscOptionsBegin blocks titled by module, so
+// `-help` lists them grouped, each with its default and unit.
+#include <petscsys.h>
+
+#include <array>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace granular_isph {
+
+using Vec3 = std::array<double, 3>;
+
+enum class KernelType { WendlandC2, CubicSpline };
+// Prescribed kinematics: moves particles by a given velocity field without solving any dynamics. It
+// exists to exercise the particle machinery (halo, migration, repartition, output, restart).
+enum class Motion { None, Rotation, Uniform };
+enum class Rheology { Newtonian, Bingham, MohrCoulombBingham, MuI };
+enum ParticleKind : int { kFluid = 0, kWall = 1, kStructure = 2 };
+
+// One box primitive of the scene, as given by the options -<family>_box_<k>.
+struct BoxPrimitive {
+  enum class Family { Fluid, Wall, Solid };
+  Family family = Family::Fluid;
+  int index = 0;
+  Vec3 lo{0, 0, 0}, hi{0, 0, 0};
+  // Wall boxes: layers of wall particles outside the box on each listed face (xlo,xhi,ylo,yhi,zlo,zhi).
+  int layers = 3;
+  std::array<bool, 6> faces{true, true, true, true, true, true};
+  int kind = kFluid;
+  Vec3 velocity{0, 0, 0}; // initial velocity (fluid boxes)
+  std::string optionName() const;
+};
+
+struct Config {
+  // Discretisation
+  int dim = 2;
+  double dx = 0.01;
+  KernelType kernel = KernelType::WendlandC2;
+  double h_over_dx = 1.5;
+  double support_over_h = 2.0;
+  // Time
+  double t_end = 1.0;
+  double dt = 1e-3;
+  double cfl = 0.0; // 0: fixed dt; > 0: dt = min(-dt, cfl h / max speed)
+  PetscInt max_steps = -1;
+  // Material
+  Vec3 gravity{0, -9.81, 0};
+  double rho = 1000.0;
+  Rheology rheology = Rheology::Newtonian;
+  double nu = 1e-6;
+  // Prescribed kinematics
+  Motion motion = Motion::None;
+  Vec3 motion_center{0, 0, 0};
+  double motion_omega = 0.0;
+  Vec3 motion_velocity{0, 0, 0};
+  // Domain and decomposition
+  bool domain_given = false;
+  Vec3 domain_lo{0, 0, 0}, domain_hi{0, 0, 0};
+  std::array<bool, 3> periodic{false, false, false};
+  double repartition_threshold = 1.2;
+  // Scene
+  std::vector<BoxPrimitive> boxes;
+  std::string scene_file;
+  double rotate_deg = 0.0;
+  Vec3 rotate_origin{0, 0, 0};
+  Vec3 rotate_axis{0, 0, 1};
+  // Output and logging
+  std::string output_dir = "output";
+  double output_interval = 0.1;
+  double checkpoint_interval = 0.0;
+  std::string restart_file;
+  PetscInt log_interval = 10;
+  PetscBool check_unused_options = PETSC_TRUE;
+  std::string case_file;
+
+  double h() const { return h_over_dx * dx; }
+  double support() const { return support_over_h * h(); }
+  // Particle mass of a lattice particle [kg] (per metre of depth in 2D).
+  double particleMass() const;
+
+  // Every option of ours in effect, "-name value", in the order read.
+  std::vector<std::pair<std::string, std::string>> effective;
+  void record(const std::string &name, const std::string &value);
+  std::string effectiveOptionsText() const;
+};
+
+// Reads and validates every option of ours. An invalid value is a PETSC_ERR_USER_INPUT error whose
+// message names the option, the value and what is allowed.
+PetscErrorCode configFromOptions(MPI_Comm comm, Config *config);
+
+// Stops with one line naming the first option nobody read (PETSc's options-left list), with the
+// nearest option name of ours as a hint.
+PetscErrorCode checkUnusedOptions(const Config &config);
+
+// Reading of the scene options (domain, periodicity, primitives, rotation, import); in scene_options.cpp.
+PetscErrorCode sceneOptionsFromOptions(MPI_Comm comm, Config *config);
+
+// Helpers shared by the option readers: read, record the effective value, check.
+struct OptionContext {
+  PetscOptionItems *items;
+  Config *config;
+};
+PetscErrorCode readReal(OptionContext ctx, const char *name, const char *help, double *value);
+PetscErrorCode readInt(OptionContext ctx, const char *name, const char *help, PetscInt *value);
+PetscErrorCode readBool(OptionContext ctx, const char *name, const char *help, PetscBool *value);
+PetscErrorCode readString(OptionContext ctx, const char *name, const char *help, std::string *value);
+// Reads a vector of exactly `count` reals; `set` tells whether the user gave it.
+PetscErrorCode readRealVector(OptionContext ctx, const char *name, const char *help, int count,
+                              double *values, PetscBool *set);
+// Reads one of `names` (a null-terminated table) and returns its position.
+PetscErrorCode readChoice(OptionContext ctx, const char *name, const char *help, const char *const *names,
+                          int *choice);
+
+std::string formatReal(double v);
+
+} // namespace granular_isph

@@ -1,0 +1,17 @@
+#pragma once
+// Error discipline. Bad user input is reported as one line naming the option, the value and what is
+// allowed (PETSC_ERR_USER_INPUT, no traceback); every other error keeps PETSc's traceback.
+#include <petscsys.h>
+
+namespace granular_isph {
+
+// Raise a user-input error. Only call it where every rank sees the same input, so all ranks stop together.
+#define GISPH_INPUT_CHECK(cond, ...) PetscCheck(cond, PETSC_COMM_SELF, PETSC_ERR_USER_INPUT, __VA_ARGS__)
+
+// Installs the handler that keeps user-input errors quiet (main prints them once).
+PetscErrorCode installErrorHandler();
+
+// The message of the last user-input error (empty when there was none).
+const char *lastInputErrorMessage();
+
+} // namespace granular_isph

@@ -1,0 +1,28 @@
+#pragma once
+// Run log: the start-up summary, a progress line every -log_interval steps, and one PETSc log stage
+// per phase of the step so that -log_view shows where the time goes.
+#include <petscsys.h>
+
+#include <cstdint>
+#include <string>
+
+namespace granular_isph {
+
+struct LogStages {
+  PetscLogStage setup, migrate, halo, neighbours, state, motion, output;
+};
+// Registers the stages once per process and returns them.
+const LogStages &logStages();
+
+struct ProgressLine {
+  std::int64_t step;
+  double time, dt, t_end;
+  std::int64_t particles;
+  double imbalance;
+  double seconds_per_step;
+  double max_speed;
+};
+std::string formatProgress(const ProgressLine &p);
+std::string formatDuration(double seconds);
+
+} // namespace granular_isph

@@ -1,0 +1,30 @@
+#pragma once
+// The pair list of one step: for every owned particle i, its neighbours j (owned or ghost) with
+// 0 < |x_i - x_j| < support, in compressed rows (CSR). Built once per step from a local cell list and
+// reused by every operator; the kernel value W_ij and factor F_ij = (1/r) dW/dr are cached, so
+// grad_i W_ij = F_ij (x_i - x_j). Rows are owned particles, columns local indices (owned + ghosts).
+#include "granular_isph/kernel.hpp"
+#include "granular_isph/particles.hpp"
+
+#include <cstdint>
+#include <vector>
+
+namespace granular_isph {
+
+struct NeighborList {
+  std::vector<std::int64_t> offsets; // numOwned + 1
+  std::vector<int> j;                // neighbour's local index
+  std::vector<double> w;             // W_ij
+  std::vector<double> f;             // (1/r) dW/dr at r_ij
+
+  std::size_t numRows() const { return offsets.empty() ? 0 : offsets.size() - 1; }
+  std::int64_t begin(std::size_t i) const { return offsets[i]; }
+  std::int64_t end(std::size_t i) const { return offsets[i + 1]; }
+  std::int64_t count(std::size_t i) const { return offsets[i + 1] - offsets[i]; }
+  std::size_t numPairs() const { return j.size(); }
+};
+
+// Builds the list over the owned + ghost particles of `store` (positions: 3 per particle).
+void buildNeighborList(const ParticleStore &store, int position, const Kernel &kernel, NeighborList *list);
+
+} // namespace granular_isph

@@ -1,0 +1,44 @@
+#pragma once
+// SPH operators on owned particles, reading owned + ghost values through the step's pair list.
+// Conventions: x_ij = x_i - x_j, grad_i W_ij = F_ij x_ij, V_j = m_j / rho_j.
+//
+//  density      rho_i = m_i W(0) + sum_j m_j W_ij                                 (summation)
+//  correction   L_i = ( sum_j V_j (x_j - x_i) (x) grad_i W_ij )^-1                   (Bonet & Lok 1999,
+//               doi 10.1016/S0045-7825(99)00051-1): with it the gradient of any linear field is exact,
+//               also where the support is truncated (free surface, walls)
+//  gradient     (grad f)_i = L_i sum_j V_j (f_j - f_i) grad_i W_ij
+//  divergence   (div v)_i  = sum_j V_j (v_j - v_i) . (L_i grad_i W_ij)
+//  Laplacian    (lap f)_i  = sum_j 2 V_j (f_i - f_j) (x_ij . grad_i W_ij) / (|x_ij|^2 + eta^2)
+//               (Morris, Fox & Zhu 1997, doi 10.1006/jcph.1997.5776), eta = 0.01 h guards r -> 0
+//
+// No MPI here: callers gather the ghost values first.
+#include "granular_isph/neighbors.hpp"
+
+#include <vector>
+
+namespace granular_isph {
+
+struct OperatorContext {
+  int dim;
+  const NeighborList *pairs;
+  const double *position; // 3 per local particle
+  const double *volume;   // 1 per local particle
+  double h;
+};
+
+// rho_i by summation over the pair list plus the self term.
+void summationDensity(const NeighborList &pairs, const double *mass, double w0, std::size_t nowned,
+                      double *density);
+
+// Correction matrices (9 values per owned particle, row-major 3x3). Where the moment matrix is
+// singular (fewer than dim independent neighbours) L_i = identity and `singular` counts it.
+void correctionMatrices(const OperatorContext &op, std::vector<double> *L, std::size_t *singular);
+
+// Gradient of a scalar field (3 values per owned particle); L may be null for the uncorrected form.
+void gradient(const OperatorContext &op, const double *L, const double *field, double *grad);
+// Divergence of a vector field stored with 3 components per particle.
+void divergence(const OperatorContext &op, const double *L, const double *field3, double *div);
+// Morris Laplacian of a scalar field.
+void laplacian(const OperatorContext &op, const double *field, double *lap);
+
+} // namespace granular_isph

@@ -1,0 +1,24 @@
+#pragma once
+// The initial particle set: box primitives on the dx lattice (fluid blocks, containers of wall layers,
+// solid blocks), optionally rotated as a whole (an inclined flume), plus an imported HDF5 particle
+// file in the output layout. Each rank generates an even share; ids are unique and independent of
+// the rank count. The domain defaults to the particle bounds padded by four kernel supports.
+#include "granular_isph/config.hpp"
+#include "granular_isph/particles.hpp"
+
+namespace granular_isph {
+
+// Fills `store` (owned particles, not yet partitioned) and, when the domain was not given, sets
+// config->domain_lo/hi. Checks that every primitive lies inside the domain. Collective.
+PetscErrorCode buildScene(MPI_Comm comm, Config *config, ParticleStore *store, const CoreFields &fields);
+
+// The lattice points of a primitive before rotation: the box itself (fluid, solid) or the layers
+// outside its wall faces (wall). Exposed for tests.
+struct Lattice {
+  Vec3 origin{0, 0, 0}; // first point
+  std::array<std::int64_t, 3> n{1, 1, 1};
+};
+Lattice primitiveLattice(const BoxPrimitive &box, int dim, double dx);
+bool keepLatticePoint(const BoxPrimitive &box, int dim, const double *x);
+
+} // namespace granular_isph

@@ -1,0 +1,71 @@
+#pragma once
+// One run: scene (or restart) -> decomposition -> time loop -> output. The step:
+//   1. motion       prescribed velocity field moves the fluid particles (ISPH arrives with issue 3)
+//   2. migrate      particles move to the owner of their cell; repartition when imbalanced
+//   3. halo         ghosts of the adjacent cells, one PetscSF per rebuild
+//   4. neighbours   one pair list for every operator of the step
+//   5. state        density by summation
+//   6. observe      progress line, steps.csv, fields, checkpoints
+#include "granular_isph/checkpoint.hpp"
+#include "granular_isph/config.hpp"
+#include "granular_isph/domain.hpp"
+#include "granular_isph/halo.hpp"
+#include "granular_isph/kernel.hpp"
+#include "granular_isph/neighbors.hpp"
+#include "granular_isph/output.hpp"
+
+#include <memory>
+
+namespace granular_isph {
+
+class Simulation {
+public:
+  Simulation(MPI_Comm comm, Config config);
+  ~Simulation();
+
+  // Builds the scene or reads the restart file, partitions, writes the initial output.
+  PetscErrorCode setUp();
+  // Runs the time loop to -t_end (or -max_steps).
+  PetscErrorCode run();
+  // One step of the loop (for tests).
+  PetscErrorCode step();
+  bool finished() const;
+
+  const Config &config() const { return config_; }
+  const ParticleStore &store() const { return store_; }
+  ParticleStore &store() { return store_; }
+  const CoreFields &fields() const { return fields_; }
+  const Domain &domain() const { return *domain_; }
+  Halo &halo() { return halo_; }
+  const NeighborList &neighbors() const { return neighbors_; }
+  const Kernel &kernel() const { return kernel_; }
+  const Clock &clock() const { return clock_; }
+  const MigrationStats &migrationStats() const { return migration_; }
+
+private:
+  PetscErrorCode decompose(PetscBool owner_known);
+  PetscErrorCode prepare();
+  PetscErrorCode move();
+  PetscErrorCode observe(bool force_output);
+  PetscErrorCode logStartup() const;
+  double maxSpeed() const;
+
+  MPI_Comm comm_;
+  int rank_ = 0, size_ = 1;
+  Config config_;
+  Kernel kernel_;
+  ParticleStore store_;
+  CoreFields fields_;
+  std::unique_ptr<Domain> domain_;
+  Halo halo_;
+  NeighborList neighbors_;
+  std::unique_ptr<OutputWriter> output_;
+  Clock clock_;
+  MigrationStats migration_;
+  double max_speed_ = 0.0;
+  double interval_start_wall_ = 0.0;
+  std::int64_t interval_start_step_ = 0;
+  double step_start_wall_ = 0.0;
+};
+
+} // namespace granular_isph

@@ -1,0 +1,205 @@
+#include "granular_isph/domain.hpp"
+
+#include <metis.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace granular_isph {
+
+Domain::Domain(MPI_Comm comm, const CellGrid &grid) : comm_(comm), grid_(grid) {
+  MPI_Comm_rank(comm_, &rank_);
+  MPI_Comm_size(comm_, &size_);
+  cell_owner_.assign(grid_.numCells(), 0);
+}
+
+PetscErrorCode Domain::setCellOwner(const std::vector<int> &owner) {
+  PetscFunctionBeginUser;
+  PetscCheck(static_cast<std::int64_t>(owner.size()) == grid_.numCells(), PETSC_COMM_SELF, PETSC_ERR_ARG_SIZ,
+             "cell owner map has %zu cells, grid has %lld", owner.size(),
+             static_cast<long long>(grid_.numCells()));
+  for (int r : owner)
+    PetscCheck(r >= 0 && r < size_, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "cell owner %d", r);
+  cell_owner_ = owner;
+  PetscFunctionReturn(0);
+}
+
+namespace {
+// Graph of the cells: an edge between cells that share a face, edge or corner (periodic wrap included).
+void buildCellGraph(const CellGrid &grid, std::vector<idx_t> *xadj, std::vector<idx_t> *adjncy) {
+  const std::int64_t n = grid.numCells();
+  const int d = grid.dim();
+  xadj->assign(n + 1, 0);
+  adjncy->clear();
+  std::vector<std::int64_t> nb;
+  for (std::int64_t c = 0; c < n; ++c) {
+    const auto cc = grid.coordsOfIndex(c);
+    nb.clear();
+    for (int oz = (d == 3 ? -1 : 0); oz <= (d == 3 ? 1 : 0); ++oz)
+      for (int oy = -1; oy <= 1; ++oy)
+        for (int ox = -1; ox <= 1; ++ox) {
+          std::int64_t k;
+          std::array<int, 3> image;
+          if (grid.neighbour(cc, {ox, oy, oz}, &k, &image) && k != c) nb.push_back(k);
+        }
+    std::sort(nb.begin(), nb.end());
+    nb.erase(std::unique(nb.begin(), nb.end()), nb.end());
+    for (auto k : nb) adjncy->push_back(static_cast<idx_t>(k));
+    (*xadj)[c + 1] = static_cast<idx_t>(adjncy->size());
+  }
+}
+} // namespace
+
+PetscErrorCode Domain::partition(const ParticleStore &store, int position) {
+  PetscFunctionBeginUser;
+  const std::int64_t ncells = grid_.numCells();
+  std::vector<std::int64_t> local_counts(ncells, 0), counts;
+  const double *x = store.real(position);
+  for (std::size_t i = 0; i < store.numOwned(); ++i) ++local_counts[grid_.cellOf(&x[3 * i])];
+  if (rank_ == 0) counts.resize(ncells);
+  PetscCallMPI(MPI_Reduce(local_counts.data(), rank_ == 0 ? counts.data() : nullptr, static_cast<int>(ncells),
+                          MPI_INT64_T, MPI_SUM, 0, comm_));
+  std::vector<int> owner(ncells, 0);
+  int status = METIS_OK;
+  if (rank_ == 0 && size_ > 1) {
+    std::vector<idx_t> xadj, adjncy;
+    buildCellGraph(grid_, &xadj, &adjncy);
+    // Empty cells weigh 1 and a particle 64: METIS needs a positive total, and a near-zero weight for
+    // empty cells keeps the balance about particles while the parts stay compact.
+    std::vector<idx_t> vwgt(ncells);
+    for (std::int64_t c = 0; c < ncells; ++c) vwgt[c] = static_cast<idx_t>(1 + 64 * counts[c]);
+    idx_t nvtxs = static_cast<idx_t>(ncells), ncon = 1, nparts = size_, objval = 0;
+    idx_t options[METIS_NOPTIONS];
+    METIS_SetDefaultOptions(options);
+    options[METIS_OPTION_NUMBERING] = 0;
+    options[METIS_OPTION_SEED] = 12345;
+    std::vector<idx_t> part(ncells, 0);
+    if (ncells >= nparts) {
+      status = METIS_PartGraphKway(&nvtxs, &ncon, xadj.data(), adjncy.data(), vwgt.data(), nullptr, nullptr,
+                                   &nparts, nullptr, nullptr, options, &objval, part.data());
+    } else {
+      std::iota(part.begin(), part.end(), 0);
+    }
+    for (std::int64_t c = 0; c < ncells; ++c) owner[c] = static_cast<int>(part[c]);
+  }
+  PetscCallMPI(MPI_Bcast(&status, 1, MPI_INT, 0, comm_));
+  PetscCheck(status == METIS_OK, comm_, PETSC_ERR_LIB, "METIS_PartGraphKway failed with status %d", status);
+  PetscCallMPI(MPI_Bcast(owner.data(), static_cast<int>(ncells), MPI_INT, 0, comm_));
+  cell_owner_.swap(owner);
+  ++repartitions_;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Domain::migrate(ParticleStore *store, int position, int id, int global_row,
+                               MigrationStats *stats) {
+  PetscFunctionBeginUser;
+  const int d = grid_.dim();
+  store->resize(store->numOwned(), 0);
+  const std::size_t n = store->numOwned();
+  double *x = store->real(position);
+  // 1. wrap periodic directions, mark particles that left the domain
+  std::vector<int> dest(n);
+  std::int64_t lost = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    bool inside = true;
+    for (int a = 0; a < d; ++a) {
+      double &xa = x[3 * i + a];
+      const double lo = grid_.lo()[a], len = grid_.length(a);
+      if (grid_.periodic()[a]) {
+        if (xa < lo || xa >= lo + len) xa -= len * std::floor((xa - lo) / len);
+        if (xa >= lo + len) xa = lo; // guards the rounding of the line above
+      } else if (!(xa >= lo && xa <= lo + len)) {
+        inside = false; // also catches NaN
+      }
+    }
+    dest[i] = inside ? cell_owner_[grid_.cellOf(&x[3 * i])] : -1;
+    if (!inside) ++lost;
+  }
+  // 2. exchange the particles that change rank
+  std::vector<int> send_counts(size_, 0), recv_counts(size_, 0);
+  std::int64_t leaving = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (dest[i] >= 0 && dest[i] != rank_) {
+      ++send_counts[dest[i]];
+      ++leaving;
+    }
+  std::int64_t counts_local[2] = {leaving, lost}, counts_global[2];
+  PetscCallMPI(MPI_Allreduce(counts_local, counts_global, 2, MPI_INT64_T, MPI_SUM, comm_));
+  std::vector<std::size_t> keep;
+  keep.reserve(n);
+  for (std::size_t i = 0; i < n; ++i)
+    if (dest[i] == rank_) keep.push_back(i);
+  std::size_t received = 0;
+  if (counts_global[0] > 0) {
+    const std::size_t bytes = store->bytesPerParticle(kMigrate);
+    PetscCallMPI(MPI_Alltoall(send_counts.data(), 1, MPI_INT, recv_counts.data(), 1, MPI_INT, comm_));
+    std::vector<int> send_displs(size_, 0), recv_displs(size_, 0);
+    for (int r = 1; r < size_; ++r) {
+      send_displs[r] = send_displs[r - 1] + send_counts[r - 1];
+      recv_displs[r] = recv_displs[r - 1] + recv_counts[r - 1];
+    }
+    std::vector<std::vector<char>> per_rank(size_);
+    for (std::size_t i = 0; i < n; ++i)
+      if (dest[i] >= 0 && dest[i] != rank_) store->pack(i, kMigrate, &per_rank[dest[i]]);
+    std::vector<char> send_buf;
+    for (auto &b : per_rank) send_buf.insert(send_buf.end(), b.begin(), b.end());
+    received = std::accumulate(recv_counts.begin(), recv_counts.end(), std::size_t{0});
+    PetscCheck((send_buf.size() + received * bytes) / bytes < static_cast<std::size_t>(INT32_MAX / bytes),
+               comm_, PETSC_ERR_SUP, "migration message too large for one MPI_Alltoallv");
+    std::vector<char> recv_buf(received * bytes);
+    MPI_Datatype particle;
+    PetscCallMPI(MPI_Type_contiguous(static_cast<int>(bytes), MPI_BYTE, &particle));
+    PetscCallMPI(MPI_Type_commit(&particle));
+    PetscCallMPI(MPI_Alltoallv(send_buf.data(), send_counts.data(), send_displs.data(), particle,
+                               recv_buf.data(), recv_counts.data(), recv_displs.data(), particle, comm_));
+    PetscCallMPI(MPI_Type_free(&particle));
+    // Arrivals go into slots n, n+1, ...; then one permutation keeps, appends and sorts.
+    store->resize(n, received);
+    const char *cursor = recv_buf.data();
+    for (std::size_t k = 0; k < received; ++k) cursor = store->unpack(n + k, kMigrate, cursor);
+    for (std::size_t k = 0; k < received; ++k) keep.push_back(n + k);
+  }
+  // 3. order by (cell, id): deterministic whatever the arrival order
+  x = store->real(position);
+  const std::int64_t *ids = store->integer(id);
+  std::vector<std::int64_t> cell(store->numLocal());
+  for (auto i : keep) cell[i] = grid_.cellOf(&x[3 * i]);
+  std::sort(keep.begin(), keep.end(), [&](std::size_t a, std::size_t b) {
+    return cell[a] != cell[b] ? cell[a] < cell[b] : ids[a] < ids[b];
+  });
+  store->permuteOwned(keep);
+  // 4. rows of the distributed matrices
+  const std::int64_t mine = static_cast<std::int64_t>(store->numOwned());
+  std::int64_t first = 0;
+  PetscCallMPI(MPI_Exscan(&mine, &first, 1, MPI_INT64_T, MPI_SUM, comm_));
+  if (rank_ == 0) first = 0;
+  std::int64_t *rows = store->integer(global_row);
+  for (std::int64_t i = 0; i < mine; ++i) rows[i] = first + i;
+  // 5. statistics
+  std::int64_t total = 0, max_owned = 0;
+  PetscCallMPI(MPI_Allreduce(&mine, &total, 1, MPI_INT64_T, MPI_SUM, comm_));
+  PetscCallMPI(MPI_Allreduce(&mine, &max_owned, 1, MPI_INT64_T, MPI_MAX, comm_));
+  stats->sent = counts_global[0];
+  stats->lost = counts_global[1];
+  stats->total = total;
+  stats->max_owned = max_owned;
+  stats->imbalance = total > 0 ? static_cast<double>(max_owned) * size_ / static_cast<double>(total) : 1.0;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Domain::rebalanceIfNeeded(ParticleStore *store, int position, int id, int global_row,
+                                         double threshold, MigrationStats *stats, PetscBool *done) {
+  PetscFunctionBeginUser;
+  *done = PETSC_FALSE;
+  if (size_ == 1 || stats->imbalance <= threshold) PetscFunctionReturn(0);
+  PetscCall(partition(*store, position));
+  MigrationStats after;
+  PetscCall(migrate(store, position, id, global_row, &after));
+  after.lost += stats->lost;
+  *stats = after;
+  *done = PETSC_TRUE;
+  PetscFunctionReturn(0);
+}
+
+} // namespace granular_isph

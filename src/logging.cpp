@@ -1,0 +1,42 @@
+#include "granular_isph/logging.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+namespace granular_isph {
+
+const LogStages &logStages() {
+  static LogStages stages = [] {
+    LogStages s;
+    PetscLogStageRegister("Set-up", &s.setup);
+    PetscLogStageRegister("Migrate", &s.migrate);
+    PetscLogStageRegister("Halo", &s.halo);
+    PetscLogStageRegister("Neighbours", &s.neighbours);
+    PetscLogStageRegister("State", &s.state);
+    PetscLogStageRegister("Motion", &s.motion);
+    PetscLogStageRegister("Output", &s.output);
+    return s;
+  }();
+  return stages;
+}
+
+std::string formatDuration(double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0) return "?";
+  const long s = std::lround(seconds);
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", s / 3600, (s / 60) % 60, s % 60);
+  return buf;
+}
+
+std::string formatProgress(const ProgressLine &p) {
+  const double remaining_steps = p.dt > 0 ? std::max(0.0, (p.t_end - p.time) / p.dt) : 0.0;
+  char buf[256];
+  std::snprintf(
+      buf, sizeof buf,
+      "step %7lld  t %.4e s  dt %.3e s  N %lld  imbalance %.3f  %.3e s/step  max|v| %.3e m/s  ETA %s",
+      static_cast<long long>(p.step), p.time, p.dt, static_cast<long long>(p.particles), p.imbalance,
+      p.seconds_per_step, p.max_speed, formatDuration(remaining_steps * p.seconds_per_step).c_str());
+  return buf;
+}
+
+} // namespace granular_isph

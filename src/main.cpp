@@ -1,0 +1,77 @@
+// granular_isph: fully implicit incompressible SPH for granular flows.
+//
+//   mpirun -n 2 granular_isph -options_file input/default.opts [-option value ...]
+//   granular_isph -help          lists every option of ours with its default and unit
+#include "granular_isph/config.hpp"
+#include "granular_isph/errors.hpp"
+#include "granular_isph/simulation.hpp"
+
+#include <petscsys.h>
+
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+using namespace granular_isph;
+
+static const char help[] = "granular_isph: fully implicit ISPH for granular flows (mu(I) rheology).\n"
+                           "Usage: mpirun -n 2 granular_isph -options_file case.opts [-option value ...]\n\n";
+
+namespace {
+// PETSc would abort with a traceback on an unreadable -options_file; say it in one line instead.
+std::string unreadableOptionsFile(int argc, char **argv, std::string *case_file) {
+  for (int k = 1; k + 1 < argc; ++k)
+    if (std::strcmp(argv[k], "-options_file") == 0) {
+      *case_file = argv[k + 1];
+      FILE *f = std::fopen(argv[k + 1], "r");
+      if (!f) return std::string("-options_file ") + argv[k + 1] + ": file cannot be opened for reading";
+      std::fclose(f);
+    }
+  return "";
+}
+
+PetscErrorCode runMain(const std::string &case_file) {
+  PetscFunctionBeginUser;
+  Config config;
+  config.case_file = case_file;
+  // 1. options: read and validate every setting before anything is written
+  PetscCall(configFromOptions(PETSC_COMM_WORLD, &config));
+  PetscBool help_requested = PETSC_FALSE;
+  PetscCall(PetscOptionsHasName(nullptr, nullptr, "-help", &help_requested));
+  if (help_requested) PetscFunctionReturn(0);
+  PetscCall(checkUnusedOptions(config));
+  // 2. scene, decomposition, initial output
+  Simulation simulation(PETSC_COMM_WORLD, config);
+  PetscCall(simulation.setUp());
+  // 3. time loop
+  PetscCall(simulation.run());
+  PetscFunctionReturn(0);
+}
+} // namespace
+
+int main(int argc, char **argv) {
+  std::string case_file;
+  const std::string bad_file = unreadableOptionsFile(argc, argv, &case_file);
+  if (!bad_file.empty()) {
+    std::fprintf(stderr, "granular_isph: error: %s\n", bad_file.c_str());
+    return 1;
+  }
+  PetscErrorCode ierr = PetscInitialize(&argc, &argv, nullptr, help);
+  if (ierr) return static_cast<int>(ierr);
+  ierr = installErrorHandler();
+  if (!ierr) ierr = runMain(case_file);
+  if (ierr == PETSC_ERR_USER_INPUT) {
+    int rank = 0;
+    MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
+    if (rank == 0) std::fprintf(stderr, "granular_isph: error: %s\n", lastInputErrorMessage());
+    PetscFinalize();
+    return 1;
+  }
+  if (ierr) {
+    // Not an input error: PETSc printed the traceback; other ranks may be waiting in a collective.
+    MPI_Abort(PETSC_COMM_WORLD, static_cast<int>(ierr));
+    return static_cast<int>(ierr);
+  }
+  ierr = PetscFinalize();
+  return static_cast<int>(ierr);
+}

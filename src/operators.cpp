@@ -1,0 +1,140 @@
+#include "granular_isph/operators.hpp"
+
+#include <cmath>
+
+namespace granular_isph {
+
+void summationDensity(const NeighborList &pairs, const double *mass, double w0, std::size_t nowned,
+                      double *density) {
+  for (std::size_t i = 0; i < nowned; ++i) {
+    double rho = mass[i] * w0;
+    for (auto k = pairs.begin(i); k < pairs.end(i); ++k) rho += mass[pairs.j[k]] * pairs.w[k];
+    density[i] = rho;
+  }
+}
+
+namespace {
+// Inverse of the leading dim x dim block of a row-major 3x3 matrix; false when (nearly) singular.
+bool invert(int dim, const double *m, double *inv) {
+  for (int k = 0; k < 9; ++k) inv[k] = 0.0;
+  if (dim == 2) {
+    const double det = m[0] * m[4] - m[1] * m[3];
+    const double scale = std::fabs(m[0] * m[4]) + std::fabs(m[1] * m[3]);
+    if (!(std::fabs(det) > 1e-12 * scale)) return false;
+    inv[0] = m[4] / det;
+    inv[1] = -m[1] / det;
+    inv[3] = -m[3] / det;
+    inv[4] = m[0] / det;
+    inv[8] = 1.0;
+    return true;
+  }
+  const double c00 = m[4] * m[8] - m[5] * m[7], c01 = m[5] * m[6] - m[3] * m[8],
+               c02 = m[3] * m[7] - m[4] * m[6];
+  const double det = m[0] * c00 + m[1] * c01 + m[2] * c02;
+  const double scale = std::fabs(m[0] * c00) + std::fabs(m[1] * c01) + std::fabs(m[2] * c02);
+  if (!(std::fabs(det) > 1e-12 * scale)) return false;
+  inv[0] = c00 / det;
+  inv[1] = (m[2] * m[7] - m[1] * m[8]) / det;
+  inv[2] = (m[1] * m[5] - m[2] * m[4]) / det;
+  inv[3] = c01 / det;
+  inv[4] = (m[0] * m[8] - m[2] * m[6]) / det;
+  inv[5] = (m[2] * m[3] - m[0] * m[5]) / det;
+  inv[6] = c02 / det;
+  inv[7] = (m[1] * m[6] - m[0] * m[7]) / det;
+  inv[8] = (m[0] * m[4] - m[1] * m[3]) / det;
+  return true;
+}
+
+inline void pairVector(const double *x, std::size_t i, int j, double *xij) {
+  for (int a = 0; a < 3; ++a) xij[a] = x[3 * i + a] - x[3 * static_cast<std::size_t>(j) + a];
+}
+
+// (L grad_i W_ij) for one pair; L null means identity.
+inline void correctedGradW(const double *L, double f, const double *xij, double *g) {
+  if (!L) {
+    for (int a = 0; a < 3; ++a) g[a] = f * xij[a];
+    return;
+  }
+  for (int a = 0; a < 3; ++a) g[a] = f * (L[3 * a] * xij[0] + L[3 * a + 1] * xij[1] + L[3 * a + 2] * xij[2]);
+}
+} // namespace
+
+void correctionMatrices(const OperatorContext &op, std::vector<double> *L, std::size_t *singular) {
+  const NeighborList &p = *op.pairs;
+  const std::size_t n = p.numRows();
+  L->assign(9 * n, 0.0);
+  *singular = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    double m[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+    for (auto k = p.begin(i); k < p.end(i); ++k) {
+      double xij[3];
+      pairVector(op.position, i, p.j[k], xij);
+      const double v = op.volume[p.j[k]] * p.f[k];
+      // m_ab = sum V_j (grad W)_a (x_j - x_i)_b = -sum V_j F x_ij,a x_ij,b
+      for (int a = 0; a < op.dim; ++a)
+        for (int b = 0; b < op.dim; ++b) m[3 * a + b] -= v * xij[a] * xij[b];
+    }
+    // For f = a.x the uncorrected sum is m a, so L = m^-1 makes the gradient exact.
+    if (!invert(op.dim, m, &(*L)[9 * i])) {
+      ++*singular;
+      double *Li = &(*L)[9 * i];
+      for (int k = 0; k < 9; ++k) Li[k] = (k % 4 == 0) ? 1.0 : 0.0;
+    }
+  }
+}
+
+void gradient(const OperatorContext &op, const double *L, const double *field, double *grad) {
+  const NeighborList &p = *op.pairs;
+  for (std::size_t i = 0; i < p.numRows(); ++i) {
+    double g[3] = {0, 0, 0};
+    const double *Li = L ? L + 9 * i : nullptr;
+    for (auto k = p.begin(i); k < p.end(i); ++k) {
+      const int j = p.j[k];
+      double xij[3], gw[3];
+      pairVector(op.position, i, j, xij);
+      correctedGradW(Li, p.f[k], xij, gw);
+      const double s = op.volume[j] * (field[j] - field[i]);
+      for (int a = 0; a < 3; ++a) g[a] += s * gw[a];
+    }
+    for (int a = 0; a < 3; ++a) grad[3 * i + a] = a < op.dim ? g[a] : 0.0;
+  }
+}
+
+void divergence(const OperatorContext &op, const double *L, const double *field3, double *div) {
+  const NeighborList &p = *op.pairs;
+  for (std::size_t i = 0; i < p.numRows(); ++i) {
+    double s = 0.0;
+    const double *Li = L ? L + 9 * i : nullptr;
+    for (auto k = p.begin(i); k < p.end(i); ++k) {
+      const int j = p.j[k];
+      double xij[3], gw[3];
+      pairVector(op.position, i, j, xij);
+      correctedGradW(Li, p.f[k], xij, gw);
+      double dv = 0.0;
+      for (int a = 0; a < op.dim; ++a)
+        dv += (field3[3 * static_cast<std::size_t>(j) + a] - field3[3 * i + a]) * gw[a];
+      s += op.volume[j] * dv;
+    }
+    div[i] = s;
+  }
+}
+
+void laplacian(const OperatorContext &op, const double *field, double *lap) {
+  const NeighborList &p = *op.pairs;
+  const double eta2 = 1e-4 * op.h * op.h;
+  for (std::size_t i = 0; i < p.numRows(); ++i) {
+    double s = 0.0;
+    for (auto k = p.begin(i); k < p.end(i); ++k) {
+      const int j = p.j[k];
+      double xij[3];
+      pairVector(op.position, i, j, xij);
+      double r2 = 0.0;
+      for (int a = 0; a < op.dim; ++a) r2 += xij[a] * xij[a];
+      // x_ij . grad_i W_ij = F r^2
+      s += 2.0 * op.volume[j] * (field[i] - field[j]) * p.f[k] * r2 / (r2 + eta2);
+    }
+    lap[i] = s;
+  }
+}
+
+} // namespace granular_isph

@@ -1,0 +1,191 @@
+// Reading and validation of the scene options: domain, periodicity, box primitives, rotation, import.
+#include "granular_isph/config.hpp"
+#include "granular_isph/errors.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+namespace granular_isph {
+
+namespace {
+const char *familyName(BoxPrimitive::Family f) {
+  switch (f) {
+  case BoxPrimitive::Family::Fluid:
+    return "fluid";
+  case BoxPrimitive::Family::Wall:
+    return "wall";
+  case BoxPrimitive::Family::Solid:
+    return "solid";
+  }
+  return "?";
+}
+const char *const face_names[] = {"xlo", "xhi", "ylo", "yhi", "zlo", "zhi"};
+const char *const kind_names[] = {"fluid", "wall", "structure", nullptr};
+constexpr int max_boxes_per_family = 64;
+
+PetscErrorCode parseFaces(const std::string &option, const std::string &text, int dim,
+                          std::array<bool, 6> *faces) {
+  PetscFunctionBeginUser;
+  faces->fill(false);
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    std::size_t end = text.find(',', start);
+    if (end == std::string::npos) end = text.size();
+    const std::string token = text.substr(start, end - start);
+    int found = -1;
+    for (int f = 0; f < 2 * dim; ++f)
+      if (token == face_names[f]) found = f;
+    GISPH_INPUT_CHECK(found >= 0, "%s %s: unknown face '%s'; allowed: comma-separated list of %s",
+                      option.c_str(), text.c_str(), token.c_str(),
+                      dim == 2 ? "xlo,xhi,ylo,yhi" : "xlo,xhi,ylo,yhi,zlo,zhi");
+    (*faces)[found] = true;
+    start = end + 1;
+  }
+  PetscFunctionReturn(0);
+}
+
+// Reads -<family>_box_<k> for k = 0, 1, ... until the first one that is not given.
+PetscErrorCode readBoxes(OptionContext ctx, BoxPrimitive::Family family) {
+  PetscFunctionBeginUser;
+  Config *c = ctx.config;
+  const int d = c->dim;
+  for (int k = 0; k < max_boxes_per_family; ++k) {
+    BoxPrimitive box;
+    box.family = family;
+    box.index = k;
+    box.kind = family == BoxPrimitive::Family::Fluid ? kFluid : kWall;
+    const std::string name = box.optionName();
+    std::string help;
+    if (family == BoxPrimitive::Family::Fluid)
+      help = "fluid block filled on the dx lattice: xlo,ylo[,zlo],xhi,yhi[,zhi] [m] (numbered from 0)";
+    else if (family == BoxPrimitive::Family::Wall)
+      help = "container: wall layers outside the faces of xlo,ylo[,zlo],xhi,yhi[,zhi] [m] (numbered from 0)";
+    else
+      help = "solid block of wall particles filling xlo,ylo[,zlo],xhi,yhi[,zhi] [m] (numbered from 0)";
+    double corners[6] = {0, 0, 0, 0, 0, 0};
+    PetscBool set = PETSC_FALSE;
+    PetscCall(readRealVector(ctx, name.c_str(), help.c_str(), 2 * d, corners, &set));
+    if (!set) {
+      // The help entry of box 0 documents the family; remove the placeholder it recorded.
+      for (auto it = c->effective.begin(); it != c->effective.end(); ++it)
+        if (it->first == name) {
+          c->effective.erase(it);
+          break;
+        }
+      break;
+    }
+    for (int a = 0; a < d; ++a) {
+      box.lo[a] = corners[a];
+      box.hi[a] = corners[d + a];
+      GISPH_INPUT_CHECK(box.hi[a] > box.lo[a],
+                        "%s: upper corner must exceed lower corner in every direction "
+                        "(direction %d: %g <= %g)",
+                        name.c_str(), a, box.hi[a], box.lo[a]);
+    }
+    if (family == BoxPrimitive::Family::Fluid) {
+      PetscCall(readRealVector(ctx, (name + "_velocity").c_str(), "initial velocity of this block [m/s]", d,
+                               box.velocity.data(), nullptr));
+    } else {
+      int kind = box.kind;
+      PetscCall(readChoice(ctx, (name + "_kind").c_str(), "particle kind (structure = force-measuring)",
+                           kind_names, &kind));
+      GISPH_INPUT_CHECK(kind != kFluid, "%s_kind fluid: a %s box holds wall or structure particles",
+                        name.c_str(), familyName(family));
+      box.kind = kind;
+    }
+    if (family == BoxPrimitive::Family::Wall) {
+      PetscInt layers = box.layers;
+      PetscCall(readInt(ctx, (name + "_layers").c_str(), "number of wall particle layers [-]", &layers));
+      GISPH_INPUT_CHECK(layers >= 1 && layers <= 16, "%s_layers %d: must be in [1, 16]", name.c_str(),
+                        static_cast<int>(layers));
+      box.layers = static_cast<int>(layers);
+      std::string faces = d == 2 ? "xlo,xhi,ylo,yhi" : "xlo,xhi,ylo,yhi,zlo,zhi";
+      PetscCall(readString(ctx, (name + "_faces").c_str(), "faces that carry wall layers", &faces));
+      PetscCall(parseFaces(name + "_faces", faces, d, &box.faces));
+    }
+    c->boxes.push_back(box);
+  }
+  PetscFunctionReturn(0);
+}
+} // namespace
+
+std::string BoxPrimitive::optionName() const {
+  return std::string("-") + familyName(family) + "_box_" + std::to_string(index);
+}
+
+PetscErrorCode sceneOptionsFromOptions(MPI_Comm comm, Config *c) {
+  PetscFunctionBeginUser;
+  PetscOptionsBegin(comm, nullptr, "granular_isph: scene (domain, primitives, import)", nullptr);
+  OptionContext ctx{PetscOptionsObject, c};
+  const int d = c->dim;
+  double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+  PetscBool lo_set = PETSC_FALSE, hi_set = PETSC_FALSE;
+  PetscCall(readRealVector(ctx, "-domain_lo",
+                           "lower corner of the domain x,y[,z] [m] (default: scene bounds)", d, lo, &lo_set));
+  PetscCall(readRealVector(ctx, "-domain_hi",
+                           "upper corner of the domain x,y[,z] [m] (default: scene bounds)", d, hi, &hi_set));
+  GISPH_INPUT_CHECK(lo_set == hi_set, "-domain_lo and -domain_hi: give both or neither");
+  c->domain_given = lo_set;
+  if (c->domain_given)
+    for (int a = 0; a < d; ++a) {
+      GISPH_INPUT_CHECK(hi[a] > lo[a],
+                        "-domain_hi: must exceed -domain_lo in every direction (direction %d: %g <= %g)", a,
+                        hi[a], lo[a]);
+      c->domain_lo[a] = lo[a];
+      c->domain_hi[a] = hi[a];
+    }
+  {
+    PetscBool periodic[3] = {PETSC_FALSE, PETSC_FALSE, PETSC_FALSE};
+    PetscInt n = 3;
+    PetscBool set = PETSC_FALSE;
+    PetscCall(PetscOptionsBoolArray("-periodic", "periodic directions, one boolean per direction, e.g. 1,0",
+                                    nullptr, periodic, &n, &set));
+    GISPH_INPUT_CHECK(!set || n == d, "-periodic: needs %d comma-separated booleans, got %d", d,
+                      static_cast<int>(n));
+    std::string text;
+    for (int a = 0; a < d; ++a) {
+      c->periodic[a] = periodic[a];
+      text += std::string(a ? "," : "") + (periodic[a] ? "1" : "0");
+      GISPH_INPUT_CHECK(!periodic[a] || c->domain_given,
+                        "-periodic: direction %d is periodic, so -domain_lo/-domain_hi must give its period",
+                        a);
+    }
+    c->record("-periodic", text);
+  }
+  PetscCall(readReal(ctx, "-repartition_threshold",
+                     "repartition when max/mean owned particles per rank exceeds this [-]",
+                     &c->repartition_threshold));
+  GISPH_INPUT_CHECK(c->repartition_threshold >= 1.0, "-repartition_threshold %g: must be >= 1",
+                    c->repartition_threshold);
+  PetscCall(readBoxes(ctx, BoxPrimitive::Family::Fluid));
+  PetscCall(readBoxes(ctx, BoxPrimitive::Family::Wall));
+  PetscCall(readBoxes(ctx, BoxPrimitive::Family::Solid));
+  PetscCall(readReal(ctx, "-scene_rotate_deg", "rotation of every box primitive about the axis [deg]",
+                     &c->rotate_deg));
+  if (c->rotate_deg != 0.0) {
+    PetscCall(readRealVector(ctx, "-scene_rotate_origin", "point on the rotation axis x,y[,z] [m]", d,
+                             c->rotate_origin.data(), nullptr));
+    if (d == 3) {
+      PetscCall(readRealVector(ctx, "-scene_rotate_axis", "rotation axis x,y,z [-]", 3, c->rotate_axis.data(),
+                               nullptr));
+      const double n =
+          std::sqrt(c->rotate_axis[0] * c->rotate_axis[0] + c->rotate_axis[1] * c->rotate_axis[1] +
+                    c->rotate_axis[2] * c->rotate_axis[2]);
+      GISPH_INPUT_CHECK(n > 0, "-scene_rotate_axis: must not be the zero vector");
+      for (auto &v : c->rotate_axis) v /= n;
+    }
+  }
+  PetscCall(readString(ctx, "-scene_file", "HDF5 particle file in the output layout to import (last step)",
+                       &c->scene_file));
+  if (!c->scene_file.empty()) {
+    FILE *f = std::fopen(c->scene_file.c_str(), "rb");
+    GISPH_INPUT_CHECK(f != nullptr, "-scene_file %s: file cannot be opened for reading",
+                      c->scene_file.c_str());
+    std::fclose(f);
+  }
+  PetscOptionsEnd();
+  PetscFunctionReturn(0);
+}
+
+} // namespace granular_isph

@@ -1,0 +1,264 @@
+#include "granular_isph/simulation.hpp"
+
+#include "granular_isph/errors.hpp"
+#include "granular_isph/logging.hpp"
+#include "granular_isph/operators.hpp"
+#include "granular_isph/scene.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace granular_isph {
+
+Simulation::Simulation(MPI_Comm comm, Config config)
+    : comm_(comm), config_(std::move(config)),
+      kernel_(config_.kernel, config_.dim, config_.h(), config_.support_over_h) {
+  MPI_Comm_rank(comm_, &rank_);
+  MPI_Comm_size(comm_, &size_);
+  fields_ = registerCoreFields(&store_);
+}
+
+Simulation::~Simulation() = default;
+
+PetscErrorCode Simulation::setUp() {
+  PetscFunctionBeginUser;
+  const LogStages &stages = logStages();
+  PetscCall(PetscLogStagePush(stages.setup));
+  std::vector<OutputRecord> history;
+  PetscBool owner_known = PETSC_FALSE;
+  const bool restarting = !config_.restart_file.empty();
+  if (!restarting) {
+    PetscCall(buildScene(comm_, &config_, &store_, fields_));
+  } else {
+    // The domain comes from the options alone (scene bounds need the scene): require it on restart.
+    GISPH_INPUT_CHECK(config_.domain_given,
+                      "-restart: also give -domain_lo/-domain_hi (the case file's domain)");
+  }
+  for (int a = 0; a < config_.dim; ++a) {
+    const double length = config_.domain_hi[a] - config_.domain_lo[a];
+    GISPH_INPUT_CHECK(
+        !config_.periodic[a] || length >= 3.0 * config_.support(),
+        "-periodic: direction %d has period %g m, which must be at least 3 kernel supports (%g m)", a, length,
+        3.0 * config_.support());
+  }
+  domain_ = std::make_unique<Domain>(comm_, CellGrid(config_.dim, config_.domain_lo, config_.domain_hi,
+                                                     config_.periodic, config_.support()));
+  if (restarting) {
+    PetscCall(readCheckpoint(comm_, config_.restart_file, config_, &store_, domain_.get(), &clock_, &history,
+                             &owner_known));
+  } else {
+    clock_.dt = config_.dt;
+    clock_.next_output = 0.0;
+    clock_.next_checkpoint = config_.checkpoint_interval;
+  }
+  PetscCall(decompose(owner_known));
+  PetscCall(PetscLogStagePop());
+  output_ = std::make_unique<OutputWriter>(comm_, config_);
+  PetscCall(output_->setUp(history, restarting ? clock_.step : -1));
+  PetscCall(prepare());
+  PetscCall(logStartup());
+  if (!restarting) PetscCall(observe(false));
+  interval_start_wall_ = MPI_Wtime();
+  interval_start_step_ = clock_.step;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::decompose(PetscBool owner_known) {
+  PetscFunctionBeginUser;
+  if (!owner_known) PetscCall(domain_->partition(store_, fields_.position));
+  PetscCall(domain_->migrate(&store_, fields_.position, fields_.id, fields_.global_row, &migration_));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::logStartup() const {
+  PetscFunctionBeginUser;
+  const std::int64_t mine = static_cast<std::int64_t>(store_.numOwned());
+  std::vector<std::int64_t> per_rank(size_);
+  PetscCallMPI(MPI_Gather(&mine, 1, MPI_INT64_T, per_rank.data(), 1, MPI_INT64_T, 0, comm_));
+  std::int64_t kinds[3] = {0, 0, 0};
+  for (std::size_t i = 0; i < store_.numOwned(); ++i) ++kinds[store_.integer(fields_.kind)[i]];
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, kinds, 3, MPI_INT64_T, MPI_SUM, comm_));
+  if (rank_ != 0) PetscFunctionReturn(0);
+  const auto &g = domain_->grid();
+  std::string ranks_text;
+  for (int r = 0; r < size_ && r < 16; ++r) ranks_text += (r ? " " : "") + std::to_string(per_rank[r]);
+  if (size_ > 16) ranks_text += " ...";
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "granular_isph %s: %d rank%s, case file %s\n", GRANULAR_ISPH_VERSION,
+                        size_, size_ > 1 ? "s" : "",
+                        config_.case_file.empty() ? "(none)" : config_.case_file.c_str()));
+  PetscCall(
+      PetscPrintf(PETSC_COMM_SELF,
+                  "  particles %lld (fluid %lld, wall %lld, structure %lld); per rank: %s; imbalance %.3f\n",
+                  static_cast<long long>(migration_.total), static_cast<long long>(kinds[0]),
+                  static_cast<long long>(kinds[1]), static_cast<long long>(kinds[2]), ranks_text.c_str(),
+                  migration_.imbalance));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                        "  %dD, dx %g m, h %g m, support %g m, %s kernel; cells %d x %d x %d of %.4g m\n",
+                        config_.dim, config_.dx, config_.h(), config_.support(),
+                        config_.kernel == KernelType::WendlandC2 ? "Wendland C2" : "cubic spline",
+                        g.counts()[0], g.counts()[1], g.counts()[2], g.edge()[0]));
+  PetscCall(PetscPrintf(
+      PETSC_COMM_SELF, "  domain [%g, %g] x [%g, %g]%s%s; output in %s/ (open fields.xmf in ParaView)\n",
+      g.lo()[0], g.hi()[0], g.lo()[1], g.hi()[1],
+      config_.dim == 3 ? (" x [" + formatReal(g.lo()[2]) + ", " + formatReal(g.hi()[2]) + "]").c_str() : "",
+      config_.restart_file.empty() ? "" : (", restarted at step " + std::to_string(clock_.step)).c_str(),
+      config_.output_dir.c_str()));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::prepare() {
+  PetscFunctionBeginUser;
+  const LogStages &stages = logStages();
+  PetscCall(PetscLogStagePush(stages.halo));
+  PetscCall(halo_.build(*domain_, &store_, fields_.position));
+  PetscCall(PetscLogStagePop());
+  PetscCall(PetscLogStagePush(stages.neighbours));
+  buildNeighborList(store_, fields_.position, kernel_, &neighbors_);
+  PetscCall(PetscLogStagePop());
+  PetscCall(PetscLogStagePush(stages.state));
+  summationDensity(neighbors_, store_.real(fields_.mass), kernel_.value(0.0), store_.numOwned(),
+                   store_.real(fields_.density));
+  PetscCall(halo_.gatherReal(&store_, fields_.density));
+  max_speed_ = maxSpeed();
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &max_speed_, 1, MPI_DOUBLE, MPI_MAX, comm_));
+  PetscCheck(std::isfinite(max_speed_), comm_, PETSC_ERR_FP, "non-finite velocity at step %lld",
+             static_cast<long long>(clock_.step));
+  PetscCall(PetscLogStagePop());
+  PetscFunctionReturn(0);
+}
+
+double Simulation::maxSpeed() const {
+  double vmax = 0.0;
+  const double *v = store_.real(fields_.velocity);
+  for (std::size_t i = 0; i < store_.numOwned(); ++i) {
+    const double s =
+        std::sqrt(v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2]);
+    vmax = std::isnan(s) ? s : std::max(vmax, s);
+  }
+  return vmax;
+}
+
+namespace {
+void prescribedVelocity(const Config &c, const double *x, double *v) {
+  v[0] = v[1] = v[2] = 0.0;
+  if (c.motion == Motion::Rotation) {
+    v[0] = -c.motion_omega * (x[1] - c.motion_center[1]);
+    v[1] = c.motion_omega * (x[0] - c.motion_center[0]);
+  } else if (c.motion == Motion::Uniform) {
+    for (int a = 0; a < c.dim; ++a) v[a] = c.motion_velocity[a];
+  }
+}
+} // namespace
+
+PetscErrorCode Simulation::move() {
+  PetscFunctionBeginUser;
+  double dt = config_.dt;
+  if (config_.cfl > 0 && max_speed_ > 0) dt = std::min(dt, config_.cfl * config_.h() / max_speed_);
+  // land on t_end: shorten the last step, unless it differs from dt only by rounding
+  const double remaining = config_.t_end - clock_.time;
+  if (remaining < dt * (1.0 - 1e-6)) dt = std::max(remaining, 1e-12 * dt);
+  clock_.dt = dt;
+  if (config_.motion != Motion::None) {
+    double *x = store_.real(fields_.position), *v = store_.real(fields_.velocity);
+    const std::int64_t *kind = store_.integer(fields_.kind);
+    for (std::size_t i = 0; i < store_.numOwned(); ++i) {
+      if (kind[i] != kFluid) continue;
+      // explicit midpoint rule
+      double v0[3], mid[3];
+      prescribedVelocity(config_, &x[3 * i], v0);
+      for (int a = 0; a < 3; ++a) mid[a] = x[3 * i + a] + 0.5 * dt * v0[a];
+      prescribedVelocity(config_, mid, &v[3 * i]);
+      for (int a = 0; a < config_.dim; ++a) x[3 * i + a] += dt * v[3 * i + a];
+      prescribedVelocity(config_, &x[3 * i], &v[3 * i]);
+    }
+  }
+  clock_.time += dt;
+  ++clock_.step;
+  PetscFunctionReturn(0);
+}
+
+bool Simulation::finished() const {
+  if (config_.max_steps >= 0 && clock_.step >= config_.max_steps) return true;
+  return clock_.time >= config_.t_end - 1e-9 * config_.dt;
+}
+
+PetscErrorCode Simulation::step() {
+  PetscFunctionBeginUser;
+  const LogStages &stages = logStages();
+  step_start_wall_ = MPI_Wtime();
+  // 1. motion
+  PetscCall(PetscLogStagePush(stages.motion));
+  PetscCall(move());
+  PetscCall(PetscLogStagePop());
+  // 2. migrate, and repartition when the load is out of balance
+  PetscCall(PetscLogStagePush(stages.migrate));
+  PetscCall(domain_->migrate(&store_, fields_.position, fields_.id, fields_.global_row, &migration_));
+  if (migration_.lost > 0)
+    PetscCall(PetscPrintf(comm_, "warning: step %lld: %lld particle(s) left the domain and were removed\n",
+                          static_cast<long long>(clock_.step), static_cast<long long>(migration_.lost)));
+  const double before = migration_.imbalance;
+  PetscBool repartitioned = PETSC_FALSE;
+  PetscCall(domain_->rebalanceIfNeeded(&store_, fields_.position, fields_.id, fields_.global_row,
+                                       config_.repartition_threshold, &migration_, &repartitioned));
+  if (repartitioned)
+    PetscCall(PetscPrintf(comm_, "repartition at step %lld: imbalance %.3f > %.3f -> %.3f\n",
+                          static_cast<long long>(clock_.step), before, config_.repartition_threshold,
+                          migration_.imbalance));
+  PetscCall(PetscLogStagePop());
+  // 3-5. halo, neighbours, state
+  PetscCall(prepare());
+  // 6. observe
+  PetscCall(observe(finished()));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::observe(bool force_output) {
+  PetscFunctionBeginUser;
+  const LogStages &stages = logStages();
+  PetscCall(PetscLogStagePush(stages.output));
+  const double eps = 1e-9 * config_.dt;
+  StepRow row;
+  row.step = clock_.step;
+  row.time = clock_.time;
+  row.dt = clock_.dt;
+  row.max_speed = max_speed_;
+  row.wall_seconds = clock_.step > 0 ? MPI_Wtime() - step_start_wall_ : 0.0;
+  if (clock_.step > 0) PetscCall(output_->appendStepRow(row));
+  if (clock_.time >= clock_.next_output - eps || force_output) {
+    PetscCall(output_->writeFields(store_, fields_.kind, fields_.id, clock_.step, clock_.time, clock_.dt));
+    if (config_.output_interval > 0)
+      while (clock_.next_output <= clock_.time + eps) clock_.next_output += config_.output_interval;
+  }
+  const bool checkpoint_due = config_.checkpoint_interval > 0 && clock_.time >= clock_.next_checkpoint - eps;
+  if (checkpoint_due || (force_output && clock_.step > 0)) {
+    if (checkpoint_due)
+      while (clock_.next_checkpoint <= clock_.time + eps)
+        clock_.next_checkpoint += config_.checkpoint_interval;
+    PetscCall(writeCheckpoint(comm_, config_.output_dir + "/checkpoint.h5", config_, store_, *domain_, clock_,
+                              output_->history()));
+  }
+  if (clock_.step > 0 && (clock_.step % config_.log_interval == 0 || force_output)) {
+    const double now = MPI_Wtime();
+    const double per_step =
+        (now - interval_start_wall_) / std::max<std::int64_t>(1, clock_.step - interval_start_step_);
+    interval_start_wall_ = now;
+    interval_start_step_ = clock_.step;
+    ProgressLine p{clock_.step,      clock_.time,          clock_.dt, config_.t_end,
+                   migration_.total, migration_.imbalance, per_step,  max_speed_};
+    PetscCall(PetscPrintf(comm_, "%s\n", formatProgress(p).c_str()));
+  }
+  PetscCall(PetscLogStagePop());
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::run() {
+  PetscFunctionBeginUser;
+  while (!finished()) PetscCall(step());
+  PetscCall(PetscPrintf(comm_,
+                        "done: step %lld, t %.6g s; fields in %s/fields.xmf, checkpoint %s/checkpoint.h5\n",
+                        static_cast<long long>(clock_.step), clock_.time, config_.output_dir.c_str(),
+                        config_.output_dir.c_str()));
+  PetscFunctionReturn(0);
+}
+
+} // namespace granular_isph

@@ -1,0 +1,27 @@
+# Unit and MPI tests (GoogleTest, one PETSc-initialising main), and short runs of the executable
+# checked by Python scripts against stated tolerances.
+set(test_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1;OMPI_MCA_btl=self,vader;OMPI_MCA_rmaps_base_oversubscribe=1")
+
+add_executable(unit_tests test_main.cpp test_kernel.cpp test_operators.cpp test_config.cpp)
+target_link_libraries(unit_tests PRIVATE granular_isph_core GTest::gtest)
+target_compile_options(unit_tests PRIVATE -Wall -Wextra)
+
+add_executable(mpi_tests test_main.cpp test_decomposition.cpp)
+target_link_libraries(mpi_tests PRIVATE granular_isph_core GTest::gtest)
+target_compile_options(mpi_tests PRIVATE -Wall -Wextra)
+
+add_test(NAME unit COMMAND ${MPIEXEC_BIN} -n 1 $<TARGET_FILE:unit_tests>)
+foreach(ranks 1 2)
+  add_test(NAME decomposition_np${ranks} COMMAND ${MPIEXEC_BIN} -n ${ranks} --oversubscribe $<TARGET_FILE:mpi_tests>)
+endforeach()
+
+# Runs of the executable, checked from Python (Debian's python3 with h5py and numpy).
+set(run_env "${test_env};GRANULAR_ISPH=$<TARGET_FILE:granular_isph>;MPIEXEC=${MPIEXEC_BIN};INPUT_DIR=${CMAKE_SOURCE_DIR}/input")
+foreach(script test_output.py test_restart.py test_bad_input.py test_cases_smoke.py)
+  get_filename_component(name ${script} NAME_WE)
+  add_test(NAME ${name} COMMAND ${GRANULAR_ISPH_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/${script})
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${run_env}" WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endforeach()
+foreach(t unit decomposition_np1 decomposition_np2)
+  set_tests_properties(${t} PROPERTIES ENVIRONMENT "${test_env}")
+endforeach()

@@ -1,0 +1,141 @@
+// Operators on lattice patches (one rank, no ghosts): the corrected gradient and divergence are exact
+// for linear fields everywhere, including the truncated support at the patch surface and on a
+// jittered lattice; the Morris Laplacian of a quadratic field is within 2 % in the interior.
+#include "granular_isph/neighbors.hpp"
+#include "granular_isph/operators.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+using namespace granular_isph;
+
+namespace {
+struct Patch {
+  ParticleStore store;
+  CoreFields f;
+  std::vector<double> volume;
+  std::vector<bool> interior; // farther than one support from the patch surface
+  std::vector<bool> surface;  // in the outermost lattice layer
+};
+
+Patch makePatch(int dim, int n, double dx, double jitter, double support) {
+  Patch p;
+  p.f = registerCoreFields(&p.store);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-jitter * dx, jitter * dx);
+  const int nz = dim == 3 ? n : 1;
+  p.store.resize(static_cast<std::size_t>(n) * n * nz, 0);
+  std::size_t i = 0;
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x, ++i) {
+        const int idx[3] = {x, y, z};
+        bool inner = true, outer = false;
+        for (int a = 0; a < 3; ++a) {
+          double *pos = p.store.real(p.f.position);
+          pos[3 * i + a] = a < dim ? (idx[a] + 0.5) * dx + u(rng) : 0.0;
+          if (a < dim) {
+            const double edge = std::min(idx[a] + 0.5, n - idx[a] - 0.5) * dx;
+            inner = inner && edge > support + dx;
+            outer = outer || idx[a] == 0 || idx[a] == n - 1;
+          }
+        }
+        p.interior.push_back(inner);
+        p.surface.push_back(outer);
+      }
+  p.volume.assign(p.store.numLocal(), std::pow(dx, dim));
+  return p;
+}
+
+class OperatorTest : public ::testing::TestWithParam<int> {};
+} // namespace
+
+TEST_P(OperatorTest, CorrectedGradientAndDivergenceOfLinearFieldsAreExact) {
+  const int dim = GetParam();
+  const double dx = 0.01;
+  const Kernel kernel(KernelType::WendlandC2, dim, 1.5 * dx, 2.0);
+  for (double jitter : {0.0, 0.2}) {
+    Patch p = makePatch(dim, dim == 2 ? 20 : 12, dx, jitter, kernel.support());
+    NeighborList list;
+    buildNeighborList(p.store, p.f.position, kernel, &list);
+    const std::size_t n = p.store.numOwned();
+    const double *x = p.store.real(p.f.position);
+    const double a[3] = {2.0, -3.0, dim == 3 ? 0.5 : 0.0};
+    std::vector<double> f(n), v(3 * n);
+    for (std::size_t i = 0; i < n; ++i) {
+      f[i] = 1.0 + a[0] * x[3 * i] + a[1] * x[3 * i + 1] + a[2] * x[3 * i + 2];
+      v[3 * i] = 4.0 * x[3 * i] - x[3 * i + 1];
+      v[3 * i + 1] = 2.0 * x[3 * i] + 5.0 * x[3 * i + 1];
+      v[3 * i + 2] = dim == 3 ? -1.5 * x[3 * i + 2] : 0.0;
+    }
+    const double div_exact = 4.0 + 5.0 + (dim == 3 ? -1.5 : 0.0);
+    OperatorContext op{dim, &list, x, p.volume.data(), kernel.h()};
+    std::vector<double> L, grad(3 * n), div(n);
+    std::size_t singular = 0;
+    correctionMatrices(op, &L, &singular);
+    EXPECT_EQ(singular, 0u);
+    gradient(op, L.data(), f.data(), grad.data());
+    divergence(op, L.data(), v.data(), div.data());
+    std::size_t checked_surface = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int c = 0; c < dim; ++c)
+        ASSERT_NEAR(grad[3 * i + c], a[c], 1e-10) << "particle " << i << " jitter " << jitter;
+      ASSERT_NEAR(div[i], div_exact, 1e-10) << "particle " << i;
+      checked_surface += p.surface[i];
+    }
+    EXPECT_GT(checked_surface, 0u);
+    // without the correction the surface gradient is wrong: the correction is doing the work
+    gradient(op, nullptr, f.data(), grad.data());
+    double worst = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      if (p.surface[i]) worst = std::max(worst, std::fabs(grad[3 * i] - a[0]));
+    EXPECT_GT(worst, 0.1);
+  }
+}
+
+TEST_P(OperatorTest, MorrisLaplacianOfQuadraticFieldWithinTwoPercentInInterior) {
+  const int dim = GetParam();
+  const double dx = 0.01;
+  const Kernel kernel(KernelType::WendlandC2, dim, 1.5 * dx, 2.0);
+  Patch p = makePatch(dim, dim == 2 ? 24 : 14, dx, 0.0, kernel.support());
+  NeighborList list;
+  buildNeighborList(p.store, p.f.position, kernel, &list);
+  const std::size_t n = p.store.numOwned();
+  const double *x = p.store.real(p.f.position);
+  std::vector<double> f(n), lap(n);
+  for (std::size_t i = 0; i < n; ++i)
+    f[i] = x[3 * i] * x[3 * i] + 2.0 * x[3 * i + 1] * x[3 * i + 1] + 3.0 * x[3 * i + 2] * x[3 * i + 2] +
+           x[3 * i];
+  const double exact = 2.0 + 4.0 + (dim == 3 ? 6.0 : 0.0);
+  OperatorContext op{dim, &list, x, p.volume.data(), kernel.h()};
+  laplacian(op, f.data(), lap.data());
+  std::size_t interior = 0;
+  double worst = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (p.interior[i]) {
+      ++interior;
+      worst = std::max(worst, std::fabs(lap[i] / exact - 1.0));
+    }
+  EXPECT_GT(interior, 10u);
+  EXPECT_LT(worst, 0.02);
+  RecordProperty("worst_relative_error", std::to_string(worst));
+}
+
+TEST_P(OperatorTest, SummationDensityOfLatticeMatchesLatticeSum) {
+  const int dim = GetParam();
+  const double dx = 0.01, rho0 = 1000.0;
+  const Kernel kernel(KernelType::WendlandC2, dim, 2.5 * dx, 2.0);
+  Patch p = makePatch(dim, dim == 2 ? 30 : 16, dx, 0.0, kernel.support());
+  NeighborList list;
+  buildNeighborList(p.store, p.f.position, kernel, &list);
+  std::vector<double> mass(p.store.numLocal(), rho0 * std::pow(dx, dim)), rho(p.store.numOwned());
+  summationDensity(list, mass.data(), kernel.value(0.0), p.store.numOwned(), rho.data());
+  for (std::size_t i = 0; i < p.store.numOwned(); ++i)
+    if (p.interior[i]) {
+      ASSERT_NEAR(rho[i] / rho0, 1.0, 1e-3);
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Dimensions, OperatorTest, ::testing::Values(2, 3));
