@@ -3,6 +3,7 @@
 #include "granular_isph/errors.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -37,9 +38,48 @@ double Config::particleMass() const {
   return rho * std::pow(dx, dim);
 }
 
+// PETSc stops with a traceback on a value it cannot parse; check the raw text first so the user gets
+// one line naming the option. Each comma-separated element must be of the given type.
+PetscErrorCode checkOptionParsable(const char *name, const char *help, OptionValueType type) {
+  PetscFunctionBeginUser;
+  char raw[PETSC_MAX_PATH_LEN];
+  PetscBool set = PETSC_FALSE;
+  PetscCall(PetscOptionsGetString(nullptr, nullptr, name, raw, sizeof raw, &set));
+  if (!set) PetscFunctionReturn(0);
+  std::string text = raw;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    std::size_t end = text.find(',', start);
+    if (end == std::string::npos) end = text.size();
+    const std::string token = text.substr(start, end - start);
+    bool ok = !token.empty();
+    if (ok && type == OptionValueType::Bool) {
+      std::string t;
+      for (char ch : token) t += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+      ok = t == "1" || t == "0" || t == "true" || t == "false" || t == "yes" || t == "no" || t == "on" ||
+           t == "off";
+    } else if (ok) {
+      char *stop = nullptr;
+      if (type == OptionValueType::Real)
+        std::strtod(token.c_str(), &stop);
+      else
+        std::strtoll(token.c_str(), &stop, 10);
+      ok = stop && *stop == '\0';
+    }
+    GISPH_INPUT_CHECK(ok, "%s %s: '%s' is not %s (%s)", name, raw, token.c_str(),
+                      type == OptionValueType::Real  ? "a number"
+                      : type == OptionValueType::Int ? "an integer"
+                                                     : "a boolean",
+                      help);
+    start = end + 1;
+  }
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode readReal(OptionContext ctx, const char *name, const char *help, double *value) {
   PetscOptionItems *PetscOptionsObject = ctx.items;
   PetscFunctionBeginUser;
+  PetscCall(checkOptionParsable(name, help, OptionValueType::Real));
   PetscReal v = *value;
   PetscCall(PetscOptionsReal(name, help, nullptr, v, &v, nullptr));
   GISPH_INPUT_CHECK(std::isfinite(v), "%s %g: must be a finite number (%s)", name, static_cast<double>(v),
@@ -52,6 +92,7 @@ PetscErrorCode readReal(OptionContext ctx, const char *name, const char *help, d
 PetscErrorCode readInt(OptionContext ctx, const char *name, const char *help, PetscInt *value) {
   PetscOptionItems *PetscOptionsObject = ctx.items;
   PetscFunctionBeginUser;
+  PetscCall(checkOptionParsable(name, help, OptionValueType::Int));
   PetscCall(PetscOptionsInt(name, help, nullptr, *value, value, nullptr));
   ctx.config->record(name, std::to_string(*value));
   PetscFunctionReturn(0);
@@ -60,6 +101,7 @@ PetscErrorCode readInt(OptionContext ctx, const char *name, const char *help, Pe
 PetscErrorCode readBool(OptionContext ctx, const char *name, const char *help, PetscBool *value) {
   PetscOptionItems *PetscOptionsObject = ctx.items;
   PetscFunctionBeginUser;
+  PetscCall(checkOptionParsable(name, help, OptionValueType::Bool));
   PetscCall(PetscOptionsBool(name, help, nullptr, *value, value, nullptr));
   ctx.config->record(name, *value ? "true" : "false");
   PetscFunctionReturn(0);
@@ -80,6 +122,7 @@ PetscErrorCode readRealVector(OptionContext ctx, const char *name, const char *h
                               double *values, PetscBool *set) {
   PetscOptionItems *PetscOptionsObject = ctx.items;
   PetscFunctionBeginUser;
+  PetscCall(checkOptionParsable(name, help, OptionValueType::Real));
   PetscReal buf[16];
   PetscInt n = 16;
   for (int k = 0; k < count; ++k) buf[k] = values[k];
@@ -175,7 +218,7 @@ PetscErrorCode readMaterial(MPI_Comm comm, Config *c) {
   int rheology = static_cast<int>(c->rheology);
   PetscCall(readChoice(ctx, "-rheology", "constitutive model", rheology_names, &rheology));
   c->rheology = static_cast<Rheology>(rheology);
-  if (c->rheology == Rheology::Newtonian) {
+  if (c->rheology == Rheology::Newtonian || c->help) {
     PetscCall(readReal(ctx, "-nu", "kinematic viscosity [m2/s]", &c->nu));
     GISPH_INPUT_CHECK(c->nu >= 0, "-nu %g: must be >= 0 [m2/s]", c->nu);
   }
@@ -192,11 +235,12 @@ PetscErrorCode readMotion(MPI_Comm comm, Config *c) {
   PetscCall(
       readChoice(ctx, "-motion", "prescribed velocity field of the fluid particles", motion_names, &motion));
   c->motion = static_cast<Motion>(motion);
-  if (c->motion == Motion::Rotation) {
+  if (c->motion == Motion::Rotation || c->help) {
     PetscCall(readRealVector(ctx, "-motion_center", "centre of the rigid rotation x,y[,z] [m]", c->dim,
                              c->motion_center.data(), nullptr));
     PetscCall(readReal(ctx, "-motion_omega", "angular velocity about the z axis [rad/s]", &c->motion_omega));
-  } else if (c->motion == Motion::Uniform) {
+  }
+  if (c->motion == Motion::Uniform || c->help) {
     PetscCall(readRealVector(ctx, "-motion_velocity", "uniform velocity vx,vy[,vz] [m/s]", c->dim,
                              c->motion_velocity.data(), nullptr));
   }
@@ -238,6 +282,9 @@ PetscErrorCode readOutput(MPI_Comm comm, Config *c) {
 
 PetscErrorCode configFromOptions(MPI_Comm comm, Config *config) {
   PetscFunctionBeginUser;
+  PetscBool help = PETSC_FALSE;
+  PetscCall(PetscOptionsHasName(nullptr, nullptr, "-help", &help));
+  config->help = help;
   PetscCall(readDiscretisation(comm, config));
   PetscCall(readTime(comm, config));
   PetscCall(readMaterial(comm, config));
@@ -287,8 +334,8 @@ PetscErrorCode checkUnusedOptions(const Config &config) {
     }
   }
   SETERRQ(PETSC_COMM_SELF, PETSC_ERR_USER_INPUT,
-          "%s %s: no part of granular_isph reads this option (misspelt, or not used by this scene)%s "
-          "See -help for the options of this scene.",
+          "%s %s: no part of granular_isph reads this option (misspelt, or not used by this scene)%s; "
+          "see -help for the options of this scene",
           first.c_str(), first_value.c_str(), hint.c_str());
 }
 

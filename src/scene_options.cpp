@@ -66,7 +66,7 @@ PetscErrorCode readBoxes(OptionContext ctx, BoxPrimitive::Family family) {
     double corners[6] = {0, 0, 0, 0, 0, 0};
     PetscBool set = PETSC_FALSE;
     PetscCall(readRealVector(ctx, name.c_str(), help.c_str(), 2 * d, corners, &set));
-    if (!set) {
+    if (!set && !(c->help && k == 0)) {
       // The help entry of box 0 documents the family; remove the placeholder it recorded.
       for (auto it = c->effective.begin(); it != c->effective.end(); ++it)
         if (it->first == name) {
@@ -78,7 +78,7 @@ PetscErrorCode readBoxes(OptionContext ctx, BoxPrimitive::Family family) {
     for (int a = 0; a < d; ++a) {
       box.lo[a] = corners[a];
       box.hi[a] = corners[d + a];
-      GISPH_INPUT_CHECK(box.hi[a] > box.lo[a],
+      GISPH_INPUT_CHECK(!set || box.hi[a] > box.lo[a],
                         "%s: upper corner must exceed lower corner in every direction "
                         "(direction %d: %g <= %g)",
                         name.c_str(), a, box.hi[a], box.lo[a]);
@@ -104,7 +104,10 @@ PetscErrorCode readBoxes(OptionContext ctx, BoxPrimitive::Family family) {
       PetscCall(readString(ctx, (name + "_faces").c_str(), "faces that carry wall layers", &faces));
       PetscCall(parseFaces(name + "_faces", faces, d, &box.faces));
     }
-    c->boxes.push_back(box);
+    if (set)
+      c->boxes.push_back(box);
+    else
+      break; // -help without boxes: box 0's options were listed
   }
   PetscFunctionReturn(0);
 }
@@ -136,6 +139,7 @@ PetscErrorCode sceneOptionsFromOptions(MPI_Comm comm, Config *c) {
       c->domain_hi[a] = hi[a];
     }
   {
+    PetscCall(checkOptionParsable("-periodic", "periodic directions", OptionValueType::Bool));
     PetscBool periodic[3] = {PETSC_FALSE, PETSC_FALSE, PETSC_FALSE};
     PetscInt n = 3;
     PetscBool set = PETSC_FALSE;
@@ -163,10 +167,10 @@ PetscErrorCode sceneOptionsFromOptions(MPI_Comm comm, Config *c) {
   PetscCall(readBoxes(ctx, BoxPrimitive::Family::Solid));
   PetscCall(readReal(ctx, "-scene_rotate_deg", "rotation of every box primitive about the axis [deg]",
                      &c->rotate_deg));
-  if (c->rotate_deg != 0.0) {
+  if (c->rotate_deg != 0.0 || c->help) {
     PetscCall(readRealVector(ctx, "-scene_rotate_origin", "point on the rotation axis x,y[,z] [m]", d,
                              c->rotate_origin.data(), nullptr));
-    if (d == 3) {
+    if (d == 3 || c->help) {
       PetscCall(readRealVector(ctx, "-scene_rotate_axis", "rotation axis x,y,z [-]", 3, c->rotate_axis.data(),
                                nullptr));
       const double n =

@@ -1,1 +1,75 @@
-print('placeholder')
+"""Bad input: each case stops with one clear line ("granular_isph: error: ..." naming the option and
+what is allowed) and a non-zero exit, and leaves the files of an earlier run untouched."""
+import hashlib
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(__file__))
+import gisph_testlib as lib
+
+GOOD = ["-dim", "2", "-dx", "0.02", "-domain_lo", "0,0", "-domain_hi", "1,1", "-fluid_box_0", "0.2,0.2,0.6,0.6",
+        "-t_end", "0.02", "-dt", "0.01"]
+
+
+def replace(options, name, value):
+    out = list(options)
+    out[out.index(name) + 1] = value
+    return out
+
+
+def tree_digest(path):
+    digest = {}
+    for root, _, files in os.walk(path):
+        for name in files:
+            full = os.path.join(root, name)
+            with open(full, "rb") as f:
+                digest[full] = (hashlib.sha256(f.read()).hexdigest(), os.stat(full).st_mtime_ns)
+    return digest
+
+
+def main():
+    out = lib.scratch("bad_input")
+    lib.run(GOOD + ["-output_dir", out], ranks=1)
+    before = tree_digest(out)
+    not_hdf5 = os.path.join(out, "steps.csv")
+    cases = [
+        ("negative dx", replace(GOOD, "-dx", "-0.01"), "-dx"),
+        ("dim 4", replace(GOOD, "-dim", "4"), "-dim"),
+        ("unknown rheology", GOOD + ["-rheology", "sand"], "-rheology"),
+        ("unknown kernel", GOOD + ["-kernel", "gaussian"], "-kernel"),
+        ("box outside the domain", replace(GOOD, "-fluid_box_0", "0.5,0.5,1.5,0.9"), "-fluid_box_0"),
+        ("box with hi < lo", replace(GOOD, "-fluid_box_0", "0.6,0.2,0.2,0.6"), "-fluid_box_0"),
+        ("wall layers outside the domain", GOOD + ["-wall_box_0", "0,0,1,1"], "-wall_box_0"),
+        ("unknown wall face", GOOD + ["-wall_box_0", "0.1,0.1,0.9,0.9", "-wall_box_0_faces", "top"],
+         "-wall_box_0_faces"),
+        ("missing restart file", GOOD + ["-restart", "/nonexistent/checkpoint.h5"], "-restart"),
+        ("restart file that is not HDF5", GOOD + ["-restart", not_hdf5], not_hdf5),
+        ("unreadable options file", GOOD + ["-options_file", "/nonexistent/case.opts"], "-options_file"),
+        ("misspelt option", GOOD + ["-dtt", "0.001"], "-dtt"),
+        ("option of a model not in use", GOOD + ["-motion_omega", "3"], "-motion_omega"),
+        ("gravity with 3 values in 2D", GOOD + ["-gravity", "0,-9.81,0"], "-gravity"),
+        ("negative end time", replace(GOOD, "-t_end", "-1"), "-t_end"),
+        ("periodic with the wrong count", GOOD + ["-periodic", "1"], "-periodic"),
+        ("periodic period below 3 supports", replace(replace(GOOD, "-domain_hi", "0.1,1"), "-fluid_box_0", "0,0.2,0.1,0.6")
+         + ["-periodic", "1,0"],
+         "-periodic"),
+        ("non-numeric dx", replace(GOOD, "-dx", "fine"), "-dx"),
+    ]
+    results = []
+    for name, options, must_name in cases:
+        proc = lib.run(options + ["-output_dir", out], ranks=0, check=False)
+        lines = [l for l in proc.stderr.splitlines() if l.strip()]
+        one_line = len(lines) == 1 and lines[0].startswith("granular_isph: error: ")
+        names_option = bool(lines) and must_name in lines[0]
+        ok = proc.returncode != 0 and one_line and names_option
+        results.append((f"{name}: exit {proc.returncode}, '{lines[0] if lines else proc.stderr.strip()[:200]}'", ok))
+    # on 2 ranks the line is printed once, not once per rank
+    proc = lib.run(replace(GOOD, "-dx", "-0.01") + ["-output_dir", out], ranks=2, check=False)
+    ours = [l for l in proc.stderr.splitlines() if l.startswith("granular_isph: error:")]
+    results.append(("2 ranks: one error line and a non-zero exit", proc.returncode != 0 and len(ours) == 1))
+    results.append(("no file of the earlier run changed", tree_digest(out) == before))
+    return lib.report(results)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

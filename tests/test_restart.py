@@ -1,1 +1,55 @@
-print('placeholder')
+"""Restart: 20 steps straight equal 10 steps + restart + 10 steps, bit for bit, on 1 and 2 ranks, with
+repartitioning active; steps.csv and the XDMF history carry on across the restart; a restart on a
+different rank count repartitions and still gives the same particles."""
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(__file__))
+import gisph_testlib as lib
+
+SCENE = ["-dim", "2", "-dx", "0.01", "-domain_lo", "-0.05,-0.05", "-domain_hi", "0.65,0.65", "-wall_box_0",
+         "0,0,0.6,0.6", "-wall_box_0_faces", "xlo,xhi,ylo", "-fluid_box_0", "0.1,0.05,0.4,0.3", "-motion", "rotation",
+         "-motion_center", "0.25,0.3", "-motion_omega", "6", "-repartition_threshold", "1.02", "-dt", "0.004",
+         "-output_interval", "0.008"]
+
+
+def compare(a, b):
+    keys = [k for k in a if k != "attrs"]
+    return all(np.array_equal(a[k], b[k]) for k in keys) and a["attrs"]["step"] == b["attrs"]["step"]
+
+
+def main():
+    results = []
+    for ranks in (1, 2):
+        straight, chunked = lib.scratch(f"straight{ranks}"), lib.scratch(f"chunked{ranks}")
+        lib.run(SCENE + ["-t_end", "0.08", "-output_dir", straight], ranks=ranks)
+        lib.run(SCENE + ["-t_end", "0.04", "-output_dir", chunked], ranks=ranks)
+        proc = lib.run(SCENE + ["-t_end", "0.08", "-output_dir", chunked, "-restart",
+                                os.path.join(chunked, "checkpoint.h5")], ranks=ranks)
+        a, b = lib.read_step(straight), lib.read_step(chunked)
+        results.append((f"np{ranks}: restart run reports its start", "restarted at step 10" in proc.stdout))
+        results.append((f"np{ranks}: last step is 20 in both", a["attrs"]["step"] == 20 and b["attrs"]["step"] == 20))
+        results.append((f"np{ranks}: 20 straight == 10 + restart + 10, every field bit for bit", compare(a, b)))
+        mid = lib.read_step(straight, "000010"), lib.read_step(chunked, "000010")
+        results.append((f"np{ranks}: step 10 identical too", compare(*mid)))
+        results.append((f"np{ranks}: output history continues", lib.steps(straight) == lib.steps(chunked)))
+        rows = open(os.path.join(chunked, "steps.csv")).read().split("\n")[1:]
+        got = [int(r.split(",")[0]) for r in rows if r]
+        results.append((f"np{ranks}: steps.csv holds steps 1..20 once each", got == list(range(1, 21))))
+        if ranks == 2:
+            repartitions = proc.stdout.count("repartition at step")
+            results.append((f"np2: repartitioning was active after the restart ({repartitions})", repartitions > 0))
+    # a different rank count: partition rebuilt, same particles (not bitwise: summation order changes)
+    other = lib.scratch("other_ranks")
+    lib.run(SCENE + ["-t_end", "0.04", "-output_dir", other], ranks=2)
+    lib.run(SCENE + ["-t_end", "0.08", "-output_dir", other, "-restart", os.path.join(other, "checkpoint.h5")], ranks=1)
+    a, b = lib.read_step(straight), lib.read_step(other)
+    results.append(("2 -> 1 ranks: same ids and positions", np.array_equal(a["id"], b["id"])
+                    and np.array_equal(a["position"], b["position"])))
+    return lib.report(results)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

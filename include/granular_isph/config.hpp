@@ -75,6 +75,8 @@ struct Config {
   PetscInt log_interval = 10;
   PetscBool check_unused_options = PETSC_TRUE;
   std::string case_file;
+  // -help was given: every conditional option is read too, so that -help lists all of them.
+  bool help = false;
 
   double h() const { return h_over_dx * dx; }
   double support() const { return support_over_h * h(); }
@@ -115,5 +117,10 @@ PetscErrorCode readChoice(OptionContext ctx, const char *name, const char *help,
                           int *choice);
 
 std::string formatReal(double v);
+
+// Checks that every comma-separated element of the option's raw value parses as the type, so a bad
+// value stops with one line instead of PETSc's traceback.
+enum class OptionValueType { Real, Int, Bool };
+PetscErrorCode checkOptionParsable(const char *name, const char *help, OptionValueType type);
 
 } // namespace granular_isph

@@ -1,0 +1,63 @@
+"""Helpers for the tests that run the granular_isph executable (paths come from ctest's environment)."""
+import os
+import subprocess
+import tempfile
+import xml.etree.ElementTree as ET
+
+import h5py
+import numpy as np
+
+BINARY = os.environ.get("GRANULAR_ISPH", os.path.join(os.path.dirname(__file__), "..", "build", "granular_isph"))
+MPIEXEC = os.environ.get("MPIEXEC", "mpirun")
+INPUT_DIR = os.environ.get("INPUT_DIR", os.path.join(os.path.dirname(__file__), "..", "input"))
+ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMP_NUM_THREADS="1",
+           OMPI_MCA_btl="self,vader", OMPI_MCA_rmaps_base_oversubscribe="1")
+
+
+def run(options, ranks=1, check=True, timeout=600):
+    """Runs the binary on `ranks` ranks (ranks=0: a singleton without mpirun)."""
+    cmd = ([BINARY] if ranks == 0 else [MPIEXEC, "-n", str(ranks), "--oversubscribe", BINARY]) + list(options)
+    proc = subprocess.run(cmd, env=ENV, capture_output=True, text=True, timeout=timeout)
+    if check and proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
+    return proc
+
+
+def scratch(prefix):
+    return tempfile.mkdtemp(prefix=f"gisph_{prefix}_")
+
+
+def steps(output_dir):
+    with h5py.File(os.path.join(output_dir, "fields.h5"), "r") as f:
+        return sorted(f["steps"].keys())
+
+
+def read_step(output_dir, step=None):
+    """All datasets and attributes of one step (default: the last), rows sorted by particle id."""
+    with h5py.File(os.path.join(output_dir, "fields.h5"), "r") as f:
+        name = step if step is not None else sorted(f["steps"].keys())[-1]
+        g = f["steps"][name]
+        order = np.argsort(g["id"][...])
+        data = {k: g[k][...][order] for k in g.keys()}
+        data["attrs"] = dict(g.attrs)
+    return data
+
+
+def xdmf_items(output_dir):
+    """(path inside HDF5 file, dims) for every DataItem of fields.xmf."""
+    root = ET.parse(os.path.join(output_dir, "fields.xmf")).getroot()
+    items = []
+    for item in root.iter("DataItem"):
+        dims = tuple(int(v) for v in item.attrib["Dimensions"].split())
+        file_name, path = item.text.strip().split(":", 1)
+        items.append((file_name, path, dims, item.attrib["NumberType"], int(item.attrib["Precision"])))
+    return items
+
+
+def report(results):
+    """Prints the closing line ctest users and CI read, and returns the exit code."""
+    failed = [name for name, ok in results if not ok]
+    for name, ok in results:
+        print(("PASS " if ok else "FAIL ") + name)
+    print(f"{len(results) - len(failed)} passed, {len(failed)} failed")
+    return 1 if failed else 0
