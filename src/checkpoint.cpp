@@ -29,6 +29,10 @@ PetscErrorCode writeCheckpoint(MPI_Comm comm, const std::string &path, const Con
     PetscCall(writeAttribute(root, "dim", static_cast<std::int64_t>(config.dim)));
     PetscCall(writeAttribute(root, "options", config.effectiveOptionsText()));
     PetscCall(writeAttribute(root, "version", std::string(GRANULAR_ISPH_VERSION)));
+    for (int a = 0; a < 3; ++a) {
+      PetscCall(writeAttribute(root, "domain_lo" + std::to_string(a), domain.grid().lo()[a]));
+      PetscCall(writeAttribute(root, "domain_hi" + std::to_string(a), domain.grid().hi()[a]));
+    }
     const auto &counts = domain.grid().counts();
     for (int a = 0; a < 3; ++a)
       PetscCall(writeAttribute(root, "grid_n" + std::to_string(a), static_cast<std::int64_t>(counts[a])));
@@ -59,6 +63,19 @@ PetscErrorCode writeCheckpoint(MPI_Comm comm, const std::string &path, const Con
         writeRows(file, root, "history_count", H5T_NATIVE_INT64, counts_written.data(), mine, 1, 0, nh));
   }
   PetscCall(commitFile(comm, tmp, path));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode readCheckpointDomain(MPI_Comm comm, const std::string &path, Vec3 *lo, Vec3 *hi) {
+  PetscFunctionBeginUser;
+  H5File file;
+  PetscCall(file.openRead(comm, path));
+  GISPH_INPUT_CHECK(H5Aexists(file.id(), "domain_lo0") > 0,
+                    "-restart %s: not a granular_isph checkpoint (no domain attributes)", path.c_str());
+  for (int a = 0; a < 3; ++a) {
+    PetscCall(readAttribute(file.id(), "domain_lo" + std::to_string(a), &(*lo)[a]));
+    PetscCall(readAttribute(file.id(), "domain_hi" + std::to_string(a), &(*hi)[a]));
+  }
   PetscFunctionReturn(0);
 }
 

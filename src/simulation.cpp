@@ -29,10 +29,9 @@ PetscErrorCode Simulation::setUp() {
   const bool restarting = !config_.restart_file.empty();
   if (!restarting) {
     PetscCall(buildScene(comm_, &config_, &store_, fields_));
-  } else {
-    // The domain comes from the options alone (scene bounds need the scene): require it on restart.
-    GISPH_INPUT_CHECK(config_.domain_given,
-                      "-restart: also give -domain_lo/-domain_hi (the case file's domain)");
+  } else if (!config_.domain_given) {
+    PetscCall(readCheckpointDomain(comm_, config_.restart_file, &config_.domain_lo, &config_.domain_hi));
+    config_.domain_given = true;
   }
   for (int a = 0; a < config_.dim; ++a) {
     const double length = config_.domain_hi[a] - config_.domain_lo[a];

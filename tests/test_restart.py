@@ -48,6 +48,15 @@ def main():
     a, b = lib.read_step(straight), lib.read_step(other)
     results.append(("2 -> 1 ranks: same ids and positions", np.array_equal(a["id"], b["id"])
                     and np.array_equal(a["position"], b["position"])))
+    # the domain is stored in the checkpoint: a restart needs only -restart and the run's own options
+    no_domain = [v for i, v in enumerate(SCENE) if SCENE[i] not in ("-domain_lo", "-domain_hi")
+                 and (i == 0 or SCENE[i - 1] not in ("-domain_lo", "-domain_hi"))]
+    third = lib.scratch("no_domain")
+    lib.run(SCENE + ["-t_end", "0.04", "-output_dir", third], ranks=2)
+    lib.run(no_domain + ["-t_end", "0.08", "-output_dir", third, "-restart", os.path.join(third, "checkpoint.h5")],
+            ranks=2)
+    results.append(("restart without -domain_lo/-domain_hi takes the checkpoint's domain",
+                    compare(lib.read_step(straight), lib.read_step(third))))
     return lib.report(results)
 
 

@@ -19,6 +19,9 @@ PetscErrorCode writeCheckpoint(MPI_Comm comm, const std::string &path, const Con
                                const ParticleStore &store, const Domain &domain, const Clock &clock,
                                const std::vector<OutputRecord> &history);
 
+// The domain the checkpointed run used (a restart without -domain_lo/-domain_hi takes it).
+PetscErrorCode readCheckpointDomain(MPI_Comm comm, const std::string &path, Vec3 *lo, Vec3 *hi);
+
 // Reads the particles into `store` (an even share per rank, not yet migrated), the clock and the
 // history; restores the cell ownership when the rank count and grid match (*owner_restored).
 PetscErrorCode readCheckpoint(MPI_Comm comm, const std::string &path, const Config &config,
