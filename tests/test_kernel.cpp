@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 using namespace granular_isph;
 
@@ -48,7 +49,12 @@ TEST_P(KernelTest, LatticeSumIsOneWithinTolerance) {
   }
   // At the default h/dx = 1.5 the lattice sum deviates by the documented 0.51 % at most.
   const Kernel k(c.type, c.dim, 1.5, 2.0);
-  EXPECT_NEAR(latticeSums(k, 0.0).w, 1.0, 5.2e-3);
+  const double sum_default = latticeSums(k, 0.0).w,
+               sum_wide = latticeSums(Kernel(c.type, c.dim, 2.5, 2.0), 0.0).w;
+  EXPECT_NEAR(sum_default, 1.0, 5.2e-3);
+  std::printf("measured: %s %dD lattice sum - 1: %.3e at h/dx 1.5, %.3e at h/dx 2.5\n",
+              c.type == KernelType::WendlandC2 ? "wendland_c2" : "cubic_spline", c.dim, sum_default - 1.0,
+              sum_wide - 1.0);
 }
 
 TEST_P(KernelTest, GradientSumVanishesAndKernelIsNonNegative) {

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 using namespace granular_isph;
@@ -79,19 +80,29 @@ TEST_P(OperatorTest, CorrectedGradientAndDivergenceOfLinearFieldsAreExact) {
     gradient(op, L.data(), f.data(), grad.data());
     divergence(op, L.data(), v.data(), div.data());
     std::size_t checked_surface = 0;
+    double worst_grad = 0, worst_div = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      for (int c = 0; c < dim; ++c)
+      for (int c = 0; c < dim; ++c) {
         ASSERT_NEAR(grad[3 * i + c], a[c], 1e-10) << "particle " << i << " jitter " << jitter;
+        worst_grad = std::max(worst_grad, std::fabs(grad[3 * i + c] - a[c]));
+      }
       ASSERT_NEAR(div[i], div_exact, 1e-10) << "particle " << i;
+      worst_div = std::max(worst_div, std::fabs(div[i] - div_exact));
       checked_surface += p.surface[i];
     }
     EXPECT_GT(checked_surface, 0u);
+    std::printf(
+        "measured: %dD jitter %.1f dx: corrected gradient error %.2e, divergence error %.2e (all particles, "
+        "%zu at the surface)\n",
+        dim, jitter, worst_grad, worst_div, checked_surface);
     // without the correction the surface gradient is wrong: the correction is doing the work
     gradient(op, nullptr, f.data(), grad.data());
     double worst = 0;
     for (std::size_t i = 0; i < n; ++i)
       if (p.surface[i]) worst = std::max(worst, std::fabs(grad[3 * i] - a[0]));
     EXPECT_GT(worst, 0.1);
+    std::printf("measured: %dD jitter %.1f dx: uncorrected gradient error at the surface %.2e\n", dim, jitter,
+                worst);
   }
 }
 
@@ -120,7 +131,9 @@ TEST_P(OperatorTest, MorrisLaplacianOfQuadraticFieldWithinTwoPercentInInterior) 
     }
   EXPECT_GT(interior, 10u);
   EXPECT_LT(worst, 0.02);
-  RecordProperty("worst_relative_error", std::to_string(worst));
+  std::printf(
+      "measured: %dD Morris Laplacian of a quadratic field, worst interior relative error %.3e (h/dx 1.5)\n",
+      dim, worst);
 }
 
 TEST_P(OperatorTest, SummationDensityOfLatticeMatchesLatticeSum) {
