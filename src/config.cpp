@@ -161,7 +161,7 @@ PetscErrorCode readChoice(OptionContext ctx, const char *name, const char *help,
 
 namespace {
 const char *const kernel_names[] = {"wendland_c2", "cubic_spline", nullptr};
-const char *const motion_names[] = {"none", "rotation", "uniform", nullptr};
+const char *const motion_names[] = {"isph", "none", "rotation", "uniform", nullptr};
 const char *const rheology_names[] = {"newtonian", "bingham", "mc_bingham", "mu_i", nullptr};
 
 PetscErrorCode readDiscretisation(MPI_Comm comm, Config *c) {
@@ -289,6 +289,7 @@ PetscErrorCode configFromOptions(MPI_Comm comm, Config *config) {
   PetscCall(readTime(comm, config));
   PetscCall(readMaterial(comm, config));
   PetscCall(readMotion(comm, config));
+  if (config->motion == Motion::Isph || config->help) PetscCall(solverOptionsFromOptions(comm, config));
   PetscCall(sceneOptionsFromOptions(comm, config));
   PetscCall(readOutput(comm, config));
   PetscFunctionReturn(0);

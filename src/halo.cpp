@@ -179,4 +179,22 @@ PetscErrorCode Halo::scatterAddReal(ParticleStore *store, int handle) {
   PetscFunctionReturn(0);
 }
 
+PetscErrorCode numberSelectedRows(MPI_Comm comm, const std::vector<char> &selected, int rows,
+                                  ParticleStore *store, Halo *halo, PetscInt *nlocal) {
+  PetscFunctionBeginUser;
+  PetscInt count = 0;
+  for (std::size_t i = 0; i < store->numOwned(); ++i) count += selected[i] ? 1 : 0;
+  PetscInt first = 0;
+  PetscCallMPI(MPI_Exscan(&count, &first, 1, MPIU_INT, MPI_SUM, comm));
+  int rank;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  if (rank == 0) first = 0;
+  std::int64_t *r = store->integer(rows);
+  PetscInt next = first;
+  for (std::size_t i = 0; i < store->numOwned(); ++i) r[i] = selected[i] ? next++ : -1;
+  PetscCall(halo->gatherInt(store, rows));
+  *nlocal = count;
+  PetscFunctionReturn(0);
+}
+
 } // namespace granular_isph

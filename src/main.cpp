@@ -39,9 +39,10 @@ PetscErrorCode runMain(const std::string &case_file) {
   PetscBool help_requested = PETSC_FALSE;
   PetscCall(PetscOptionsHasName(nullptr, nullptr, "-help", &help_requested));
   if (help_requested) PetscFunctionReturn(0);
+  Simulation simulation(PETSC_COMM_WORLD, config);
+  PetscCall(simulation.setFromOptions());
   PetscCall(checkUnusedOptions(config));
   // 2. scene, decomposition, initial output
-  Simulation simulation(PETSC_COMM_WORLD, config);
   PetscCall(simulation.setUp());
   // 3. time loop
   PetscCall(simulation.run());
@@ -60,12 +61,15 @@ int main(int argc, char **argv) {
   if (ierr) return static_cast<int>(ierr);
   ierr = installErrorHandler();
   if (!ierr) ierr = runMain(case_file);
-  if (ierr == PETSC_ERR_USER_INPUT) {
+  if (ierr == PETSC_ERR_USER_INPUT || ierr == PETSC_ERR_NOT_CONVERGED) {
+    // both are detected on every rank together: report once, finalise, exit non-zero
     int rank = 0;
     MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
-    if (rank == 0) std::fprintf(stderr, "granular_isph: error: %s\n", lastInputErrorMessage());
+    if (rank == 0)
+      std::fprintf(stderr, "granular_isph: %s: %s\n", ierr == PETSC_ERR_USER_INPUT ? "error" : "stopped",
+                   lastInputErrorMessage());
     PetscFinalize();
-    return 1;
+    return ierr == PETSC_ERR_USER_INPUT ? 1 : 2;
   }
   if (ierr) {
     // Not an input error: PETSc printed the traceback; other ranks may be waiting in a collective.

@@ -107,6 +107,11 @@ CoreFields registerCoreFields(ParticleStore *store) {
   f.id = store->addInt("id", all);
   f.kind = store->addInt("kind", all);
   f.global_row = store->addInt("global_row", kHalo);
+  f.wall_normal = store->addReal("wall_normal", 3, kMigrate | kHalo);
+  f.wall_depth = store->addReal("wall_depth", 1, kMigrate | kHalo);
+  f.free_surface = store->addReal("free_surface", 1, kHalo | kOutput);
+  f.velocity_star = store->addReal("velocity_star", 3, kHalo);
+  f.fluid_row = store->addInt("fluid_row", kHalo);
   return f;
 }
 

@@ -23,6 +23,34 @@ Lattice primitiveLattice(const BoxPrimitive &box, int dim, double dx) {
   return l;
 }
 
+void wallGeometry(const BoxPrimitive &box, int dim, const double *x, double *normal, double *depth) {
+  normal[0] = normal[1] = normal[2] = 0.0;
+  *depth = 0.0;
+  if (box.family == BoxPrimitive::Family::Fluid) return;
+  if (box.family == BoxPrimitive::Family::Wall) {
+    // outside the container: towards the nearest point of the box
+    double d2 = 0.0;
+    for (int a = 0; a < dim; ++a) {
+      normal[a] = std::clamp(x[a], box.lo[a], box.hi[a]) - x[a];
+      d2 += normal[a] * normal[a];
+    }
+    *depth = std::sqrt(d2);
+    for (int a = 0; a < dim; ++a) normal[a] /= *depth;
+    return;
+  }
+  // inside a solid block: out through the nearest face
+  *depth = std::numeric_limits<double>::max();
+  for (int a = 0; a < dim; ++a)
+    for (int side = 0; side < 2; ++side) {
+      const double distance = side == 0 ? x[a] - box.lo[a] : box.hi[a] - x[a];
+      if (distance < *depth) {
+        *depth = distance;
+        normal[0] = normal[1] = normal[2] = 0.0;
+        normal[a] = side == 0 ? -1.0 : 1.0;
+      }
+    }
+}
+
 bool keepLatticePoint(const BoxPrimitive &box, int dim, const double *x) {
   if (box.family != BoxPrimitive::Family::Wall) return true;
   // wall layers: the points of the padded box that lie outside the box itself
@@ -32,24 +60,33 @@ bool keepLatticePoint(const BoxPrimitive &box, int dim, const double *x) {
 }
 
 namespace {
-void rotate(const Config &c, double *x) {
-  if (c.rotate_deg == 0.0) return;
+// Rodrigues: p cos t + (k x p) sin t + k (k . p)(1 - cos t), about the axis k (z in 2D).
+void rotateVector(const Config &c, double *p) {
   const double t = c.rotate_deg * M_PI / 180.0, ct = std::cos(t), st = std::sin(t);
-  double p[3];
-  for (int a = 0; a < 3; ++a) p[a] = x[a] - (a < c.dim ? c.rotate_origin[a] : 0.0);
   const Vec3 k = c.dim == 2 ? Vec3{0, 0, 1} : c.rotate_axis;
-  // Rodrigues: p cos t + (k x p) sin t + k (k . p)(1 - cos t)
   const double kp = k[0] * p[0] + k[1] * p[1] + k[2] * p[2];
   const double kxp[3] = {k[1] * p[2] - k[2] * p[1], k[2] * p[0] - k[0] * p[2], k[0] * p[1] - k[1] * p[0]};
-  for (int a = 0; a < 3; ++a)
-    x[a] = p[a] * ct + kxp[a] * st + k[a] * kp * (1 - ct) + (a < c.dim ? c.rotate_origin[a] : 0.0);
-  if (c.dim == 2) x[2] = 0.0;
+  double r[3];
+  for (int a = 0; a < 3; ++a) r[a] = p[a] * ct + kxp[a] * st + k[a] * kp * (1 - ct);
+  for (int a = 0; a < 3; ++a) p[a] = r[a];
+  if (c.dim == 2) p[2] = 0.0;
+}
+
+void rotatePoint(const Config &c, double *x) {
+  if (c.rotate_deg == 0.0) return;
+  double p[3];
+  for (int a = 0; a < 3; ++a) p[a] = x[a] - (a < c.dim ? c.rotate_origin[a] : 0.0);
+  rotateVector(c, p);
+  for (int a = 0; a < 3; ++a) x[a] = p[a] + (a < c.dim ? c.rotate_origin[a] : 0.0);
 }
 
 void appendParticle(ParticleStore *store, const CoreFields &f, const double *x, const double *v,
-                    std::int64_t id, int kind, double mass, double rho) {
+                    std::int64_t id, int kind, double mass, double rho, const double *normal = nullptr,
+                    double depth = 0.0) {
   const std::size_t i = store->numOwned();
   store->resize(i + 1, 0);
+  for (int a = 0; a < 3; ++a) store->real(f.wall_normal)[3 * i + a] = normal ? normal[a] : 0.0;
+  store->real(f.wall_depth)[i] = depth;
   for (int a = 0; a < 3; ++a) {
     store->real(f.position)[3 * i + a] = x[a];
     store->real(f.velocity)[3 * i + a] = v[a];
@@ -137,8 +174,12 @@ PetscErrorCode buildScene(MPI_Comm comm, Config *c, ParticleStore *store, const 
       double x[3] = {0, 0, 0};
       for (int a = 0; a < d; ++a) x[a] = l.origin[a] + idx[a] * c->dx;
       if (!keepLatticePoint(box, d, x)) continue;
-      rotate(*c, x);
-      appendParticle(store, f, x, box.velocity.data(), next_id + k, box.kind, c->particleMass(), c->rho);
+      double normal[3], depth;
+      wallGeometry(box, d, x, normal, &depth);
+      rotatePoint(*c, x);
+      if (c->rotate_deg != 0.0) rotateVector(*c, normal);
+      appendParticle(store, f, x, box.velocity.data(), next_id + k, box.kind, c->particleMass(), c->rho,
+                     normal, depth);
     }
     next_id += total;
   }

@@ -1,9 +1,11 @@
 #include "granular_isph/simulation.hpp"
 
+#include "granular_isph/boundary.hpp"
 #include "granular_isph/errors.hpp"
 #include "granular_isph/logging.hpp"
 #include "granular_isph/operators.hpp"
 #include "granular_isph/scene.hpp"
+#include "granular_isph/shifting.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -16,6 +18,16 @@ Simulation::Simulation(MPI_Comm comm, Config config)
   MPI_Comm_rank(comm_, &rank_);
   MPI_Comm_size(comm_, &size_);
   fields_ = registerCoreFields(&store_);
+  density_scale_ = latticeKernelSum(kernel_, config_.dx);
+}
+
+PetscErrorCode Simulation::setFromOptions() {
+  PetscFunctionBeginUser;
+  if (config_.motion == Motion::Isph) {
+    PetscCall(visc_.setUp(comm_));
+    PetscCall(ppe_.setUp(comm_));
+  }
+  PetscFunctionReturn(0);
 }
 
 Simulation::~Simulation() = default;
@@ -115,9 +127,16 @@ PetscErrorCode Simulation::prepare() {
   buildNeighborList(store_, fields_.position, kernel_, &neighbors_);
   PetscCall(PetscLogStagePop());
   PetscCall(PetscLogStagePush(stages.state));
-  summationDensity(neighbors_, store_.real(fields_.mass), kernel_.value(0.0), store_.numOwned(),
-                   store_.real(fields_.density));
+  double *rho = store_.real(fields_.density);
+  summationDensity(neighbors_, store_.real(fields_.mass), kernel_.value(0.0), store_.numOwned(), rho);
+  for (std::size_t i = 0; i < store_.numOwned(); ++i) rho[i] /= density_scale_;
   PetscCall(halo_.gatherReal(&store_, fields_.density));
+  if (config_.motion == Motion::Isph) {
+    surface_total_ = static_cast<std::int64_t>(
+        detectFreeSurface(config_, neighbors_, store_, fields_, store_.real(fields_.free_surface)));
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &surface_total_, 1, MPI_INT64_T, MPI_SUM, comm_));
+    PetscCall(halo_.gatherReal(&store_, fields_.free_surface));
+  }
   max_speed_ = maxSpeed();
   PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &max_speed_, 1, MPI_DOUBLE, MPI_MAX, comm_));
   PetscCheck(std::isfinite(max_speed_), comm_, PETSC_ERR_FP, "non-finite velocity at step %lld",
@@ -149,15 +168,99 @@ void prescribedVelocity(const Config &c, const double *x, double *v) {
 }
 } // namespace
 
-PetscErrorCode Simulation::move() {
-  PetscFunctionBeginUser;
+double Simulation::chooseDt() const {
   double dt = config_.dt;
   if (config_.cfl > 0 && max_speed_ > 0) dt = std::min(dt, config_.cfl * config_.h() / max_speed_);
   // land on t_end: shorten the last step, unless it differs from dt only by rounding
   const double remaining = config_.t_end - clock_.time;
   if (remaining < dt * (1.0 - 1e-6)) dt = std::max(remaining, 1e-12 * dt);
+  return dt;
+}
+
+PetscErrorCode Simulation::isphContext(IsphContext *ctx, PetscInt *nlocal) {
+  PetscFunctionBeginUser;
+  ctx->config = &config_;
+  ctx->store = &store_;
+  ctx->f = &fields_;
+  ctx->pairs = &neighbors_;
+  ctx->kernel = &kernel_;
+  ctx->volume = std::pow(config_.dx, config_.dim);
+  ctx->eta2 = 1e-4 * config_.h() * config_.h();
+  ctx->step = clock_.step;
+  std::vector<char> fluid(store_.numOwned());
+  ctx->fluid.clear();
+  const std::int64_t *kind = store_.integer(fields_.kind);
+  for (std::size_t i = 0; i < store_.numOwned(); ++i) {
+    fluid[i] = kind[i] == kFluid;
+    if (fluid[i]) ctx->fluid.push_back(i);
+  }
+  PetscCall(numberSelectedRows(comm_, fluid, fields_.fluid_row, &store_, &halo_, nlocal));
+  std::vector<double> volume(store_.numLocal(), ctx->volume);
+  OperatorContext op{config_.dim, &neighbors_, store_.real(fields_.position), volume.data(), config_.h()};
+  std::size_t singular = 0;
+  correctionMatrices(op, &correction_, &singular);
+  ctx->L = correction_.data();
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::isphStep(double dt) {
+  PetscFunctionBeginUser;
+  IsphContext ctx;
+  PetscInt nlocal = 0;
+  PetscCall(isphContext(&ctx, &nlocal));
+  // 1a. viscous predictor
+  PetscCall(visc_.predict(ctx, dt, nlocal, &visc_report_));
+  if (config_.viscosity_scheme == ViscosityScheme::Explicit) {
+    double speeds[2] = {0.0, 0.0};
+    const double *v = store_.real(fields_.velocity), *vs = store_.real(fields_.velocity_star);
+    for (std::size_t i : ctx.fluid) {
+      double a = 0, b = 0;
+      for (int d = 0; d < 3; ++d) {
+        a += v[3 * i + d] * v[3 * i + d];
+        b += vs[3 * i + d] * vs[3 * i + d];
+      }
+      speeds[0] = std::max(speeds[0], std::sqrt(a));
+      speeds[1] = std::isfinite(b) ? std::max(speeds[1], std::sqrt(b)) : INFINITY;
+    }
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, speeds, 2, MPI_DOUBLE, MPI_MAX, comm_));
+    const double g =
+        std::sqrt(config_.gravity[0] * config_.gravity[0] + config_.gravity[1] * config_.gravity[1] +
+                  config_.gravity[2] * config_.gravity[2]);
+    const double reference = speeds[0] + g * dt + 1e-300;
+    PetscCheck(
+        std::isfinite(speeds[1]) && speeds[1] <= config_.explicit_growth_limit * reference, comm_,
+        PETSC_ERR_NOT_CONVERGED,
+        "step %lld: the explicit viscous step is unstable: the maximum speed grew from %g to %g m/s in one "
+        "step "
+        "(more than -explicit_growth_limit %g); nu dt/dx^2 = %g, while explicit viscosity needs dt <= about "
+        "0.125 h^2/nu = %g s. Use -viscosity_scheme implicit or a smaller -dt",
+        static_cast<long long>(clock_.step), speeds[0], speeds[1], config_.explicit_growth_limit,
+        config_.nu * dt / (config_.dx * config_.dx), 0.125 * config_.h() * config_.h() / config_.nu);
+  }
+  PetscCall(halo_.gatherReal(&store_, fields_.velocity_star));
+  // 1b. pressure Poisson equation and projection
+  PetscCall(ppe_.solve(ctx, dt, nlocal, surface_total_, &ppe_report_));
+  PetscCall(halo_.gatherReal(&store_, fields_.pressure));
+  correctVelocity(ctx, dt);
+  interpolateWallPressure(ctx);
+  // 1c. positions, with particle shifting
+  std::vector<double> shift;
+  if (config_.shifting_coefficient > 0) shiftParticles(ctx, dt, &shift);
+  double *x = store_.real(fields_.position);
+  const double *v = store_.real(fields_.velocity);
+  for (std::size_t i : ctx.fluid)
+    for (int a = 0; a < config_.dim; ++a)
+      x[3 * i + a] += dt * v[3 * i + a] + (shift.empty() ? 0.0 : shift[3 * i + a]);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::move() {
+  PetscFunctionBeginUser;
+  const double dt = chooseDt();
   clock_.dt = dt;
-  if (config_.motion != Motion::None) {
+  if (config_.motion == Motion::Isph) {
+    PetscCall(isphStep(dt));
+  } else if (config_.motion != Motion::None) {
     double *x = store_.real(fields_.position), *v = store_.real(fields_.velocity);
     const std::int64_t *kind = store_.integer(fields_.kind);
     for (std::size_t i = 0; i < store_.numOwned(); ++i) {
@@ -221,6 +324,8 @@ PetscErrorCode Simulation::observe(bool force_output) {
   row.time = clock_.time;
   row.dt = clock_.dt;
   row.max_speed = max_speed_;
+  row.visc_its = static_cast<int>(visc_report_.iterations);
+  row.ppe_its = static_cast<int>(ppe_report_.iterations);
   row.wall_seconds = clock_.step > 0 ? MPI_Wtime() - step_start_wall_ : 0.0;
   if (clock_.step > 0) PetscCall(output_->appendStepRow(row));
   if (clock_.time >= clock_.next_output - eps || force_output) {

@@ -16,7 +16,11 @@ using Vec3 = std::array<double, 3>;
 enum class KernelType { WendlandC2, CubicSpline };
 // Prescribed kinematics: moves particles by a given velocity field without solving any dynamics. It
 // exists to exercise the particle machinery (halo, migration, repartition, output, restart).
-enum class Motion { None, Rotation, Uniform };
+// Isph (the default) solves the fully implicit ISPH step.
+enum class Motion { Isph, None, Rotation, Uniform };
+enum class ViscosityScheme { Implicit, Explicit };
+enum class WallSlip { NoSlip, FreeSlip };
+enum class FreeSurfaceMethod { Density, DivR, None };
 enum class Rheology { Newtonian, Bingham, MohrCoulombBingham, MuI };
 enum ParticleKind : int { kFluid = 0, kWall = 1, kStructure = 2 };
 
@@ -52,10 +56,20 @@ struct Config {
   Rheology rheology = Rheology::Newtonian;
   double nu = 1e-6;
   // Prescribed kinematics
-  Motion motion = Motion::None;
+  Motion motion = Motion::Isph;
   Vec3 motion_center{0, 0, 0};
   double motion_omega = 0.0;
   Vec3 motion_velocity{0, 0, 0};
+  // ISPH step
+  ViscosityScheme viscosity_scheme = ViscosityScheme::Implicit;
+  WallSlip wall_slip = WallSlip::NoSlip;
+  double wall_beta_max = 10.0;
+  double ppe_density_relaxation = 0.0;
+  FreeSurfaceMethod free_surface_method = FreeSurfaceMethod::Density;
+  double free_surface_threshold = 0.9;
+  double shifting_coefficient = 2.0;
+  double shifting_max = 0.1;
+  double explicit_growth_limit = 10.0;
   // Domain and decomposition
   bool domain_given = false;
   Vec3 domain_lo{0, 0, 0}, domain_hi{0, 0, 0};
@@ -96,6 +110,9 @@ PetscErrorCode configFromOptions(MPI_Comm comm, Config *config);
 // Stops with one line naming the first option nobody read (PETSc's options-left list), with the
 // nearest option name of ours as a hint.
 PetscErrorCode checkUnusedOptions(const Config &config);
+
+// Reading of the ISPH step options; in solver_options.cpp.
+PetscErrorCode solverOptionsFromOptions(MPI_Comm comm, Config *config);
 
 // Reading of the scene options (domain, periodicity, primitives, rotation, import); in scene_options.cpp.
 PetscErrorCode sceneOptionsFromOptions(MPI_Comm comm, Config *config);

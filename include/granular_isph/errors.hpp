@@ -1,6 +1,8 @@
 #pragma once
 // Error discipline. Bad user input is reported as one line naming the option, the value and what is
-// allowed (PETSC_ERR_USER_INPUT, no traceback); every other error keeps PETSc's traceback.
+// allowed (PETSC_ERR_USER_INPUT, no traceback); so is a run that stops because a solve diverged or a
+// scheme went unstable (PETSC_ERR_NOT_CONVERGED, detected on every rank together). Every other error
+// keeps PETSc's traceback.
 #include <petscsys.h>
 
 namespace granular_isph {

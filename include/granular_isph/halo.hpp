@@ -48,4 +48,9 @@ private:
   std::map<int, MPI_Datatype> units_;
 };
 
+// Numbers the selected owned particles 0, 1, ... across the ranks (rank order) into the integer field
+// `rows` (-1 for the others), copies the numbers to the ghosts, and returns the local count.
+PetscErrorCode numberSelectedRows(MPI_Comm comm, const std::vector<char> &selected, int rows,
+                                  ParticleStore *store, Halo *halo, PetscInt *nlocal);
+
 } // namespace granular_isph

@@ -76,7 +76,14 @@ struct CoreFields {
   int mass = -1;       // [kg] (per metre of depth in 2D)
   int id = -1;         // stable global id
   int kind = -1;       // ParticleKind
-  int global_row = -1; // row of this particle in distributed matrices (set at each neighbour rebuild)
+  int global_row = -1; // position of this particle in the global ordering of all particles
+  // Wall geometry (set by the scene): unit normal pointing from the wall into the fluid, and the
+  // particle's depth below the wall surface [m]. Used by the no-slip condition (Morris et al. 1997).
+  int wall_normal = -1;
+  int wall_depth = -1;
+  int free_surface = -1;  // 1 where the particle is on the free surface (Dirichlet p = 0), else 0
+  int velocity_star = -1; // intermediate velocity of the predictor [m/s], 3 components
+  int fluid_row = -1;     // row of a fluid particle in the viscous and pressure systems, -1 otherwise
 };
 
 // Registers the core fields on an empty store.

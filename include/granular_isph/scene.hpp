@@ -20,5 +20,8 @@ struct Lattice {
 };
 Lattice primitiveLattice(const BoxPrimitive &box, int dim, double dx);
 bool keepLatticePoint(const BoxPrimitive &box, int dim, const double *x);
+// Wall particles: unit normal from the wall into the fluid and depth below the wall surface [m]
+// (container: towards the nearest point of the box; solid block: out through the nearest face).
+void wallGeometry(const BoxPrimitive &box, int dim, const double *x, double *normal, double *depth);
 
 } // namespace granular_isph

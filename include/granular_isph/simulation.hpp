@@ -1,6 +1,7 @@
 #pragma once
 // One run: scene (or restart) -> decomposition -> time loop -> output. The step:
-//   1. motion       prescribed velocity field moves the fluid particles (ISPH arrives with issue 3)
+//   1. motion       the fully implicit ISPH step (viscous predictor, pressure Poisson equation,
+//                   correction, shifting), or a prescribed velocity field (-motion rotation|uniform)
 //   2. migrate      particles move to the owner of their cell; repartition when imbalanced
 //   3. halo         ghosts of the adjacent cells, one PetscSF per rebuild
 //   4. neighbours   one pair list for every operator of the step
@@ -13,6 +14,8 @@
 #include "granular_isph/kernel.hpp"
 #include "granular_isph/neighbors.hpp"
 #include "granular_isph/output.hpp"
+#include "granular_isph/pressure_solver.hpp"
+#include "granular_isph/viscous_solver.hpp"
 
 #include <memory>
 
@@ -23,6 +26,8 @@ public:
   Simulation(MPI_Comm comm, Config config);
   ~Simulation();
 
+  // Creates the solvers and reads their PETSc options (before the unused-option check).
+  PetscErrorCode setFromOptions();
   // Builds the scene or reads the restart file, partitions, writes the initial output.
   PetscErrorCode setUp();
   // Runs the time loop to -t_end (or -max_steps).
@@ -41,11 +46,19 @@ public:
   const Kernel &kernel() const { return kernel_; }
   const Clock &clock() const { return clock_; }
   const MigrationStats &migrationStats() const { return migration_; }
+  const ViscousSolver &viscousSolver() const { return visc_; }
+  const PressureSolver &pressureSolver() const { return ppe_; }
+  const ViscousReport &lastViscousReport() const { return visc_report_; }
+  const SolveReport &lastPressureReport() const { return ppe_report_; }
+  // The context of the current state, for the ISPH operators (and tests).
+  PetscErrorCode isphContext(IsphContext *ctx, PetscInt *nlocal_rows);
 
 private:
   PetscErrorCode decompose(PetscBool owner_known);
   PetscErrorCode prepare();
   PetscErrorCode move();
+  PetscErrorCode isphStep(double dt);
+  double chooseDt() const;
   PetscErrorCode observe(bool force_output);
   PetscErrorCode logStartup() const;
   double maxSpeed() const;
@@ -62,6 +75,13 @@ private:
   std::unique_ptr<OutputWriter> output_;
   Clock clock_;
   MigrationStats migration_;
+  ViscousSolver visc_;
+  PressureSolver ppe_;
+  ViscousReport visc_report_;
+  SolveReport ppe_report_;
+  std::vector<double> correction_;
+  std::int64_t surface_total_ = 0;
+  double density_scale_ = 1.0; // lattice kernel sum: summation density / this = rho0 in a full lattice
   double max_speed_ = 0.0;
   double interval_start_wall_ = 0.0;
   std::int64_t interval_start_step_ = 0;

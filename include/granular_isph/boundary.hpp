@@ -1,0 +1,37 @@
+#pragma once
+// Boundary treatments of the ISPH step that need no linear solve:
+//  - the reference density of a full lattice support, so that a particle inside a regular lattice has
+//    exactly rho0 (the kernel's lattice sum is not exactly 1, see docs/theory.md);
+//  - free-surface detection (Dirichlet p = 0 for the PPE): rho_i / rho0 < threshold (density), or
+//    div r = -sum_j V_j x_ij . grad_i W_ij < threshold (div_r; Lee et al. 2008,
+//    doi 10.1016/j.jcp.2008.01.006);
+//  - the no-slip factor of a fluid-wall pair (Morris, Fox & Zhu 1997, doi 10.1006/jcph.1997.5776): the
+//    wall particle B at depth d_B behind the wall carries v_B = v_w - (d_B / d_a)(v_a - v_w), so
+//    v_a - v_B = beta (v_a - v_w) with beta = min(beta_max, 1 + d_B / d_a).
+#include "granular_isph/config.hpp"
+#include "granular_isph/kernel.hpp"
+#include "granular_isph/neighbors.hpp"
+
+namespace granular_isph {
+
+// sum_j W(|x_j|) dx^dim over a regular lattice through the origin (the summation density of a full
+// support is rho0 times this).
+double latticeKernelSum(const Kernel &kernel, double dx);
+
+// Flags owned fluid particles on the free surface (1.0) and returns the local count. Walls count as
+// neighbours, so a wall never makes a surface.
+std::size_t detectFreeSurface(const Config &config, const NeighborList &pairs, const ParticleStore &store,
+                              const CoreFields &f, double *flags);
+
+// beta for fluid particle at x_a next to wall particle B (normal n_B into the fluid, depth d_B).
+inline double noSlipFactor(const double *x_a, const double *x_b, const double *n_b, double d_b,
+                           double beta_max, double dx) {
+  if (d_b <= 0.0) return 1.0; // wall particle without geometry (imported): v_B = v_w
+  double d_a = -d_b;
+  for (int k = 0; k < 3; ++k) d_a += n_b[k] * (x_a[k] - x_b[k]);
+  d_a = d_a > 0.05 * dx ? d_a : 0.05 * dx;
+  const double beta = 1.0 + d_b / d_a;
+  return beta < beta_max ? beta : beta_max;
+}
+
+} // namespace granular_isph

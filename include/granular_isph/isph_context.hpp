@@ -1,0 +1,43 @@
+#pragma once
+// What every part of one ISPH step reads: the state after the neighbour rebuild. Pair weights use the
+// lattice volume V = dx^dim for every particle, so the matrices scaled by V_i are symmetric.
+#include "granular_isph/config.hpp"
+#include "granular_isph/kernel.hpp"
+#include "granular_isph/neighbors.hpp"
+#include "granular_isph/particles.hpp"
+
+#include <cmath>
+#include <vector>
+
+namespace granular_isph {
+
+struct IsphContext {
+  const Config *config = nullptr;
+  ParticleStore *store = nullptr;
+  const CoreFields *f = nullptr;
+  const NeighborList *pairs = nullptr;
+  const Kernel *kernel = nullptr;
+  std::vector<std::size_t> fluid; // owned fluid particles in row order
+  const double *L = nullptr;      // kernel-correction matrices, 9 per owned particle
+  double volume = 0.0;            // dx^dim
+  double eta2 = 0.0;              // (0.01 h)^2, guards r -> 0 in the Laplacian
+  long long step = 0;
+
+  // x_ij = x_i - x_j and its squared length.
+  double pair(std::size_t i, int j, double *xij) const {
+    const double *x = store->real(f->position);
+    double r2 = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      xij[a] = x[3 * i + a] - x[3 * static_cast<std::size_t>(j) + a];
+      r2 += xij[a] * xij[a];
+    }
+    return r2;
+  }
+  // Morris Laplacian weight c_ij >= 0: (lap f)_i = sum_j c_ij (f_j - f_i).
+  double laplacianWeight(std::int64_t k, double r2) const {
+    return -2.0 * volume * pairs->f[k] * r2 / (r2 + eta2);
+  }
+  bool isFluid(int j) const { return store->integer(f->kind)[j] == kFluid; }
+};
+
+} // namespace granular_isph

@@ -1,0 +1,43 @@
+#pragma once
+// The viscous predictor, eq. (8) of the method (SUMMARY.md): for every fluid particle i
+//   (1 + dt sum_j a_ij) v*_i - dt sum_{j fluid} a_ij v*_j = v^n_i + dt g + dt sum_{j wall} a_ij beta_ij
+//   v_wall,j
+// with a_ij = nu c_ij >= 0 (c_ij the Morris Laplacian weight) and, for wall neighbours, the no-slip
+// factor beta_ij on the diagonal (free slip drops wall pairs). Rows are scaled by V_i, so the matrix is
+// symmetric and an M-matrix (positive diagonal, non-positive off-diagonal, diagonally dominant): the
+// implicit step is unconditionally stable. One matrix serves every velocity component: the
+// preconditioner is built once and reused for the 2 or 3 solves. KSP prefix visc_ (default CG +
+// BoomerAMG, warm start from v^n).
+//
+// The explicit scheme (-viscosity_scheme explicit) evaluates the same operator at v^n; it exists only
+// to measure what implicit buys, and stops when it detects its own instability.
+#include "granular_isph/isph_context.hpp"
+#include "granular_isph/linear_system.hpp"
+
+namespace granular_isph {
+
+struct ViscousReport {
+  PetscInt iterations = 0;  // summed over the components
+  PetscReal residual = 0.0; // largest final residual of the components
+};
+
+class ViscousSolver {
+public:
+  PetscErrorCode setUp(MPI_Comm comm);
+  // Writes velocity_star for the owned particles (walls: their own velocity).
+  PetscErrorCode predict(const IsphContext &ctx, double dt, PetscInt nlocal_rows, ViscousReport *report);
+  // The matrix of the last implicit predict (for tests); owned by the solver.
+  Mat matrix() const { return A_; }
+  ~ViscousSolver();
+
+private:
+  PetscErrorCode predictExplicit(const IsphContext &ctx, double dt);
+  MPI_Comm comm_ = MPI_COMM_NULL;
+  LinearSolver solver_;
+  Mat A_ = nullptr;
+};
+
+// Assembles the rows of eq. (8), V_i-scaled, into `rows` and the right-hand sides (3 per row).
+void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std::vector<double> *rhs);
+
+} // namespace granular_isph

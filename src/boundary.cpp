@@ -1,0 +1,49 @@
+#include "granular_isph/boundary.hpp"
+
+#include <cmath>
+
+namespace granular_isph {
+
+double latticeKernelSum(const Kernel &kernel, double dx) {
+  const int n = static_cast<int>(std::ceil(kernel.support() / dx)) + 1;
+  const int nz = kernel.dim() == 3 ? n : 0;
+  double sum = 0.0;
+  for (int z = -nz; z <= nz; ++z)
+    for (int y = -n; y <= n; ++y)
+      for (int x = -n; x <= n; ++x) sum += kernel.value(dx * std::sqrt(double(x * x + y * y + z * z)));
+  return sum * std::pow(dx, kernel.dim());
+}
+
+std::size_t detectFreeSurface(const Config &c, const NeighborList &pairs, const ParticleStore &store,
+                              const CoreFields &f, double *flags) {
+  const std::size_t n = store.numOwned();
+  const std::int64_t *kind = store.integer(f.kind);
+  const double *rho = store.real(f.density);
+  const double *x = store.real(f.position);
+  const double volume = std::pow(c.dx, c.dim);
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    flags[i] = 0.0;
+    if (kind[i] != kFluid || c.free_surface_method == FreeSurfaceMethod::None) continue;
+    bool surface = false;
+    if (c.free_surface_method == FreeSurfaceMethod::Density) {
+      surface = rho[i] < c.free_surface_threshold * c.rho;
+    } else {
+      double div_r = 0.0;
+      for (auto k = pairs.begin(i); k < pairs.end(i); ++k) {
+        const int j = pairs.j[k];
+        double r2 = 0.0;
+        for (int a = 0; a < 3; ++a) r2 += (x[3 * i + a] - x[3 * j + a]) * (x[3 * i + a] - x[3 * j + a]);
+        div_r -= volume * pairs.f[k] * r2;
+      }
+      surface = div_r < c.free_surface_threshold;
+    }
+    if (surface) {
+      flags[i] = 1.0;
+      ++count;
+    }
+  }
+  return count;
+}
+
+} // namespace granular_isph

@@ -1,0 +1,113 @@
+#include "granular_isph/linear_system.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace granular_isph {
+
+void RowBuffer::endRow() {
+  const PetscInt begin = offsets.back(), end = static_cast<PetscInt>(cols.size());
+  std::vector<PetscInt> order(end - begin);
+  std::iota(order.begin(), order.end(), begin);
+  std::sort(order.begin(), order.end(), [&](PetscInt a, PetscInt b) { return cols[a] < cols[b]; });
+  std::vector<PetscInt> c;
+  std::vector<PetscScalar> v;
+  for (PetscInt k : order) {
+    if (!c.empty() && c.back() == cols[k]) {
+      v.back() += vals[k];
+    } else {
+      c.push_back(cols[k]);
+      v.push_back(vals[k]);
+    }
+  }
+  cols.resize(begin);
+  vals.resize(begin);
+  cols.insert(cols.end(), c.begin(), c.end());
+  vals.insert(vals.end(), v.begin(), v.end());
+  offsets.push_back(static_cast<PetscInt>(cols.size()));
+}
+
+PetscErrorCode assembleMatrix(MPI_Comm comm, const RowBuffer &rows, Mat *A) {
+  PetscFunctionBeginUser;
+  const PetscInt n = rows.numRows();
+  PetscInt rstart = 0;
+  PetscCallMPI(MPI_Exscan(&n, &rstart, 1, MPIU_INT, MPI_SUM, comm));
+  int rank;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  if (rank == 0) rstart = 0;
+  const PetscInt rend = rstart + n;
+  std::vector<PetscInt> d_nnz(n, 0), o_nnz(n, 0);
+  for (PetscInt k = 0; k < n; ++k)
+    for (PetscInt e = rows.offsets[k]; e < rows.offsets[k + 1]; ++e)
+      (rows.cols[e] >= rstart && rows.cols[e] < rend ? d_nnz : o_nnz)[k]++;
+  PetscCall(MatCreate(comm, A));
+  PetscCall(MatSetSizes(*A, n, n, PETSC_DETERMINE, PETSC_DETERMINE));
+  PetscCall(MatSetType(*A, MATAIJ));
+  PetscCall(MatSeqAIJSetPreallocation(*A, 0, d_nnz.data()));
+  PetscCall(MatMPIAIJSetPreallocation(*A, 0, d_nnz.data(), 0, o_nnz.data()));
+  PetscCall(MatSetOption(*A, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_TRUE));
+  for (PetscInt k = 0; k < n; ++k) {
+    const PetscInt row = rstart + k, begin = rows.offsets[k];
+    PetscCall(MatSetValues(*A, 1, &row, rows.offsets[k + 1] - begin, &rows.cols[begin], &rows.vals[begin],
+                           INSERT_VALUES));
+  }
+  PetscCall(MatAssemblyBegin(*A, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(*A, MAT_FINAL_ASSEMBLY));
+  PetscFunctionReturn(0);
+}
+
+LinearSolver::~LinearSolver() {
+  if (null_space_) MatNullSpaceDestroy(&null_space_);
+  if (ksp_) KSPDestroy(&ksp_);
+}
+
+PetscErrorCode LinearSolver::setUp(MPI_Comm comm, const std::string &prefix, KSPType type, PetscReal rtol) {
+  PetscFunctionBeginUser;
+  PetscCall(KSPCreate(comm, &ksp_));
+  PetscCall(KSPSetOptionsPrefix(ksp_, prefix.c_str()));
+  PetscCall(KSPSetType(ksp_, type));
+  PC pc;
+  PetscCall(KSPGetPC(ksp_, &pc));
+  PetscCall(PCSetType(pc, PCHYPRE));
+  PetscCall(PCHYPRESetType(pc, "boomeramg"));
+  PetscCall(KSPSetTolerances(ksp_, rtol, 1e-50, 1e5, 1000));
+  PetscCall(KSPSetInitialGuessNonzero(ksp_, PETSC_TRUE));
+  PetscCall(KSPSetNormType(ksp_, KSP_NORM_UNPRECONDITIONED));
+  PetscCall(KSPSetFromOptions(ksp_));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode LinearSolver::setOperator(Mat A, bool constant_null_space) {
+  PetscFunctionBeginUser;
+  if (null_space_) PetscCall(MatNullSpaceDestroy(&null_space_));
+  if (constant_null_space) {
+    PetscCall(MatNullSpaceCreate(PetscObjectComm(reinterpret_cast<PetscObject>(A)), PETSC_TRUE, 0, nullptr,
+                                 &null_space_));
+    PetscCall(MatSetNullSpace(A, null_space_));
+  }
+  PetscCall(KSPSetOperators(ksp_, A, A));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode LinearSolver::solve(Vec b, Vec x, const char *system, long long step, SolveReport *report) {
+  PetscFunctionBeginUser;
+  // The discrete source is made consistent by construction; removing the constant is only a guard.
+  if (null_space_) PetscCall(MatNullSpaceRemove(null_space_, b));
+  PetscCall(VecNorm(b, NORM_2, &report->rhs_norm));
+  PetscCall(KSPSolve(ksp_, b, x));
+  PetscCall(KSPGetConvergedReason(ksp_, &report->reason));
+  PetscCall(KSPGetIterationNumber(ksp_, &report->iterations));
+  PetscCall(KSPGetResidualNorm(ksp_, &report->residual));
+  PetscReal xnorm;
+  PetscCall(VecNorm(x, NORM_2, &xnorm));
+  PetscCheck(report->reason > 0 && std::isfinite(xnorm), PetscObjectComm(reinterpret_cast<PetscObject>(ksp_)),
+             PETSC_ERR_NOT_CONVERGED,
+             "step %lld: the %s solve failed: %s after %d iterations, residual %g (right-hand side %g); "
+             "the last good output is intact. Try a smaller -dt, or other -%s_ksp_* / -%s_pc_* options",
+             step, system, KSPConvergedReasons[report->reason], static_cast<int>(report->iterations),
+             static_cast<double>(report->residual), static_cast<double>(report->rhs_norm), system, system);
+  PetscFunctionReturn(0);
+}
+
+} // namespace granular_isph

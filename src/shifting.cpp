@@ -1,0 +1,42 @@
+#include "granular_isph/shifting.hpp"
+
+#include <cmath>
+
+namespace granular_isph {
+
+void shiftParticles(const IsphContext &ctx, double dt, std::vector<double> *shift) {
+  const Config &c = *ctx.config;
+  const NeighborList &p = *ctx.pairs;
+  ParticleStore &s = *ctx.store;
+  const double *v = s.real(ctx.f->velocity), *surface = s.real(ctx.f->free_surface);
+  const double w_dx = ctx.kernel->value(c.dx), R = 0.2, V = ctx.volume, h = c.h();
+  const double cap = c.shifting_max * c.dx;
+  shift->assign(3 * s.numOwned(), 0.0);
+  for (std::size_t i : ctx.fluid) {
+    if (surface[i] > 0.5) continue;
+    bool near_surface = false;
+    double gc[3] = {0, 0, 0};
+    for (auto e = p.begin(i); e < p.end(i); ++e) {
+      const int j = p.j[e];
+      if (ctx.isFluid(j) && surface[j] > 0.5) near_surface = true;
+      double xij[3];
+      ctx.pair(i, j, xij);
+      const double ratio = p.w[e] / w_dx;
+      const double weight = V * (1.0 + R * ratio * ratio * ratio * ratio) * p.f[e];
+      for (int a = 0; a < 3; ++a) gc[a] += weight * xij[a];
+    }
+    if (near_surface) continue;
+    const double speed =
+        std::sqrt(v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2]);
+    const double D = c.shifting_coefficient * h * speed * dt;
+    double dr[3], norm2 = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      dr[a] = a < c.dim ? -D * gc[a] : 0.0;
+      norm2 += dr[a] * dr[a];
+    }
+    const double scale = norm2 > cap * cap ? cap / std::sqrt(norm2) : 1.0;
+    for (int a = 0; a < 3; ++a) (*shift)[3 * i + a] = scale * dr[a];
+  }
+}
+
+} // namespace granular_isph

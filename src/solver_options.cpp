@@ -1,0 +1,81 @@
+// Options of the ISPH step: viscous scheme, walls, pressure Poisson equation, free surface, shifting.
+#include "granular_isph/config.hpp"
+#include "granular_isph/errors.hpp"
+
+namespace granular_isph {
+
+namespace {
+const char *const scheme_names[] = {"implicit", "explicit", nullptr};
+const char *const slip_names[] = {"no_slip", "free_slip", nullptr};
+const char *const surface_names[] = {"density", "div_r", "none", nullptr};
+} // namespace
+
+PetscErrorCode solverOptionsFromOptions(MPI_Comm comm, Config *c) {
+  PetscFunctionBeginUser;
+  PetscOptionsBegin(comm, nullptr,
+                    "granular_isph: ISPH step (solvers: -visc_ksp_*, -visc_pc_*, -ppe_ksp_*, -ppe_pc_*)",
+                    nullptr);
+  OptionContext ctx{PetscOptionsObject, c};
+  int scheme = static_cast<int>(c->viscosity_scheme);
+  PetscCall(readChoice(ctx, "-viscosity_scheme",
+                       "viscous term: implicit (eq. 8), or explicit (only to measure what implicit buys)",
+                       scheme_names, &scheme));
+  c->viscosity_scheme = static_cast<ViscosityScheme>(scheme);
+  if (c->viscosity_scheme == ViscosityScheme::Explicit || c->help) {
+    PetscCall(
+        readReal(ctx, "-explicit_growth_limit",
+                 "explicit mode stops when the maximum speed grows by more than this factor in one step [-]",
+                 &c->explicit_growth_limit));
+    GISPH_INPUT_CHECK(c->explicit_growth_limit > 1, "-explicit_growth_limit %g: must be > 1",
+                      c->explicit_growth_limit);
+  }
+  int slip = static_cast<int>(c->wall_slip);
+  PetscCall(readChoice(ctx, "-wall_slip", "tangential wall condition", slip_names, &slip));
+  c->wall_slip = static_cast<WallSlip>(slip);
+  if (c->wall_slip == WallSlip::NoSlip || c->help) {
+    PetscCall(
+        readReal(ctx, "-wall_beta_max",
+                 "cap of the no-slip extrapolation factor beta = 1 + d_wall/d_fluid (Morris et al. 1997) [-]",
+                 &c->wall_beta_max));
+    GISPH_INPUT_CHECK(c->wall_beta_max >= 1, "-wall_beta_max %g: must be >= 1", c->wall_beta_max);
+  }
+  PetscCall(
+      readReal(ctx, "-ppe_density_relaxation",
+               "alpha of the PPE source rho0 div(v*)/dt + alpha (rho0 - rho)/dt^2 (Asai et al. 2012) [-]",
+               &c->ppe_density_relaxation));
+  GISPH_INPUT_CHECK(c->ppe_density_relaxation >= 0 && c->ppe_density_relaxation <= 1,
+                    "-ppe_density_relaxation %g: must be in [0, 1]", c->ppe_density_relaxation);
+  int method = static_cast<int>(c->free_surface_method);
+  PetscCall(readChoice(
+      ctx, "-free_surface_method",
+      "free-surface detection: density (rho/rho0 below the threshold), div_r (div r below it), none",
+      surface_names, &method));
+  c->free_surface_method = static_cast<FreeSurfaceMethod>(method);
+  if (c->free_surface_method != FreeSurfaceMethod::None || c->help) {
+    c->free_surface_threshold =
+        c->free_surface_method == FreeSurfaceMethod::DivR ? (c->dim == 2 ? 1.5 : 2.4) : 0.9;
+    PetscCall(readReal(
+        ctx, "-free_surface_threshold",
+        "a particle below it is on the free surface: rho/rho0 (default 0.9) or div r (1.5 in 2D, 2.4 "
+        "in 3D) [-]",
+        &c->free_surface_threshold));
+    GISPH_INPUT_CHECK(c->free_surface_threshold > 0, "-free_surface_threshold %g: must be > 0",
+                      c->free_surface_threshold);
+  }
+  PetscCall(readReal(
+      ctx, "-shifting_coefficient",
+      "A of the shifting diffusion D = A h |v| dt (Lind et al. 2012; Skillen et al. 2013); 0 = off [-]",
+      &c->shifting_coefficient));
+  GISPH_INPUT_CHECK(c->shifting_coefficient >= 0, "-shifting_coefficient %g: must be >= 0",
+                    c->shifting_coefficient);
+  if (c->shifting_coefficient > 0 || c->help) {
+    PetscCall(
+        readReal(ctx, "-shifting_max", "largest shift per step, in particle spacings [-]", &c->shifting_max));
+    GISPH_INPUT_CHECK(c->shifting_max > 0 && c->shifting_max <= 0.5, "-shifting_max %g: must be in (0, 0.5]",
+                      c->shifting_max);
+  }
+  PetscOptionsEnd();
+  PetscFunctionReturn(0);
+}
+
+} // namespace granular_isph

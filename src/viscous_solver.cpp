@@ -1,0 +1,130 @@
+#include "granular_isph/viscous_solver.hpp"
+
+#include "granular_isph/boundary.hpp"
+#include "granular_isph/errors.hpp"
+
+#include <algorithm>
+
+namespace granular_isph {
+
+ViscousSolver::~ViscousSolver() {
+  if (A_) MatDestroy(&A_);
+}
+
+PetscErrorCode ViscousSolver::setUp(MPI_Comm comm) {
+  PetscFunctionBeginUser;
+  comm_ = comm;
+  PetscCall(solver_.setUp(comm, "visc_", KSPCG, 1e-10));
+  PetscFunctionReturn(0);
+}
+
+void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std::vector<double> *rhs) {
+  const Config &c = *ctx.config;
+  const NeighborList &p = *ctx.pairs;
+  const ParticleStore &s = *ctx.store;
+  const double *x = s.real(ctx.f->position), *v = s.real(ctx.f->velocity);
+  const double *normal = s.real(ctx.f->wall_normal), *depth = s.real(ctx.f->wall_depth);
+  const std::int64_t *row = s.integer(ctx.f->fluid_row);
+  const bool no_slip = c.wall_slip == WallSlip::NoSlip;
+  const double V = ctx.volume;
+  rows->clear();
+  rhs->assign(3 * ctx.fluid.size(), 0.0);
+  for (std::size_t k = 0; k < ctx.fluid.size(); ++k) {
+    const std::size_t i = ctx.fluid[k];
+    double diag = 1.0, wall_rhs[3] = {0, 0, 0};
+    for (auto e = p.begin(i); e < p.end(i); ++e) {
+      const int j = p.j[e];
+      double xij[3];
+      const double a = c.nu * ctx.laplacianWeight(e, ctx.pair(i, j, xij));
+      if (ctx.isFluid(j)) {
+        diag += dt * a;
+        rows->add(static_cast<PetscInt>(row[j]), -V * dt * a);
+      } else if (no_slip) {
+        const double beta =
+            noSlipFactor(&x[3 * i], &x[3 * j], &normal[3 * j], depth[j], c.wall_beta_max, c.dx);
+        diag += dt * a * beta;
+        for (int d = 0; d < 3; ++d) wall_rhs[d] += dt * a * beta * v[3 * j + d];
+      }
+    }
+    rows->add(static_cast<PetscInt>(row[i]), V * diag);
+    rows->endRow();
+    for (int d = 0; d < 3; ++d)
+      (*rhs)[3 * k + d] = d < c.dim ? V * (v[3 * i + d] + dt * c.gravity[d] + wall_rhs[d]) : 0.0;
+  }
+}
+
+PetscErrorCode ViscousSolver::predictExplicit(const IsphContext &ctx, double dt) {
+  PetscFunctionBeginUser;
+  const Config &c = *ctx.config;
+  const NeighborList &p = *ctx.pairs;
+  ParticleStore &s = *ctx.store;
+  const double *x = s.real(ctx.f->position), *v = s.real(ctx.f->velocity);
+  const double *normal = s.real(ctx.f->wall_normal), *depth = s.real(ctx.f->wall_depth);
+  double *vs = s.real(ctx.f->velocity_star);
+  const bool no_slip = c.wall_slip == WallSlip::NoSlip;
+  for (std::size_t i : ctx.fluid) {
+    double acc[3] = {c.gravity[0], c.gravity[1], c.gravity[2]};
+    for (auto e = p.begin(i); e < p.end(i); ++e) {
+      const int j = p.j[e];
+      double xij[3];
+      const double a = c.nu * ctx.laplacianWeight(e, ctx.pair(i, j, xij));
+      if (ctx.isFluid(j)) {
+        for (int d = 0; d < 3; ++d) acc[d] += a * (v[3 * j + d] - v[3 * i + d]);
+      } else if (no_slip) {
+        const double beta =
+            noSlipFactor(&x[3 * i], &x[3 * j], &normal[3 * j], depth[j], c.wall_beta_max, c.dx);
+        for (int d = 0; d < 3; ++d) acc[d] += a * beta * (v[3 * j + d] - v[3 * i + d]);
+      }
+    }
+    for (int d = 0; d < 3; ++d) vs[3 * i + d] = d < c.dim ? v[3 * i + d] + dt * acc[d] : 0.0;
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscInt nlocal,
+                                      ViscousReport *report) {
+  PetscFunctionBeginUser;
+  ParticleStore &s = *ctx.store;
+  const double *v = s.real(ctx.f->velocity);
+  double *vs = s.real(ctx.f->velocity_star);
+  // walls keep their own velocity
+  for (std::size_t i = 0; i < s.numOwned(); ++i)
+    for (int d = 0; d < 3; ++d) vs[3 * i + d] = v[3 * i + d];
+  *report = ViscousReport{};
+  if (ctx.config->viscosity_scheme == ViscosityScheme::Explicit) {
+    PetscCall(predictExplicit(ctx, dt));
+    PetscFunctionReturn(0);
+  }
+  RowBuffer rows;
+  std::vector<double> rhs;
+  assembleViscousRows(ctx, dt, &rows, &rhs);
+  if (A_) PetscCall(MatDestroy(&A_));
+  PetscCall(assembleMatrix(comm_, rows, &A_));
+  PetscCall(solver_.setOperator(A_, false));
+  Vec b, xv;
+  PetscCall(MatCreateVecs(A_, &xv, &b));
+  for (int d = 0; d < ctx.config->dim; ++d) {
+    PetscScalar *bb, *xx;
+    PetscCall(VecGetArray(b, &bb));
+    PetscCall(VecGetArray(xv, &xx));
+    for (PetscInt k = 0; k < nlocal; ++k) {
+      bb[k] = rhs[3 * k + d];
+      xx[k] = v[3 * ctx.fluid[k] + d]; // warm start from v^n
+    }
+    PetscCall(VecRestoreArray(b, &bb));
+    PetscCall(VecRestoreArray(xv, &xx));
+    SolveReport r;
+    PetscCall(solver_.solve(b, xv, "visc", ctx.step, &r));
+    report->iterations += r.iterations;
+    report->residual = std::max(report->residual, r.residual);
+    const PetscScalar *sol;
+    PetscCall(VecGetArrayRead(xv, &sol));
+    for (PetscInt k = 0; k < nlocal; ++k) vs[3 * ctx.fluid[k] + d] = sol[k];
+    PetscCall(VecRestoreArrayRead(xv, &sol));
+  }
+  PetscCall(VecDestroy(&b));
+  PetscCall(VecDestroy(&xv));
+  PetscFunctionReturn(0);
+}
+
+} // namespace granular_isph
