@@ -71,7 +71,7 @@ PetscErrorCode LinearSolver::setUp(MPI_Comm comm, const std::string &prefix, KSP
   PetscCall(KSPGetPC(ksp_, &pc));
   PetscCall(PCSetType(pc, PCHYPRE));
   PetscCall(PCHYPRESetType(pc, "boomeramg"));
-  PetscCall(KSPSetTolerances(ksp_, rtol, 1e-50, 1e5, 1000));
+  PetscCall(KSPSetTolerances(ksp_, rtol, 1e-50, 1e10, 1000));
   PetscCall(KSPSetInitialGuessNonzero(ksp_, PETSC_TRUE));
   PetscCall(KSPSetNormType(ksp_, KSP_NORM_UNPRECONDITIONED));
   PetscCall(KSPSetFromOptions(ksp_));
@@ -86,16 +86,43 @@ PetscErrorCode LinearSolver::setOperator(Mat A, bool constant_null_space) {
                                  &null_space_));
     PetscCall(MatSetNullSpace(A, null_space_));
   }
+  // particles migrate, so the local size changes from step to step: the KSP then needs a reset
+  PetscInt m, n, M, N;
+  PetscCall(MatGetLocalSize(A, &m, &n));
+  PetscCall(MatGetSize(A, &M, &N));
+  if (m != local_rows_ || M != global_rows_) PetscCall(KSPReset(ksp_));
+  local_rows_ = m;
+  global_rows_ = M;
   PetscCall(KSPSetOperators(ksp_, A, A));
+  op_ = A;
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode LinearSolver::solve(Vec b, Vec x, const char *system, long long step, SolveReport *report) {
+PetscErrorCode LinearSolver::solve(Vec b, Vec x, Vec reference, const char *system, long long step,
+                                   SolveReport *report) {
   PetscFunctionBeginUser;
+  // A relative tolerance on |b| alone cannot be met where b is round-off (a fluid at rest): the
+  // residual is also accepted below rtol |A|_inf |x_ref|, x_ref the size of the solution (the current
+  // pressure or velocity). |A x_ref| would not do: a near-constant pressure lies in the null space.
+  PetscReal rtol, atol, dtol;
+  PetscInt maxits;
+  PetscCall(KSPGetTolerances(ksp_, &rtol, &atol, &dtol, &maxits));
+  if (user_atol_ < 0) user_atol_ = atol;
+  PetscReal scale = 0.0;
+  if (reference) {
+    PetscReal a_norm, x_norm;
+    PetscCall(MatNorm(op_, NORM_INFINITY, &a_norm));
+    PetscCall(VecNorm(reference, NORM_2, &x_norm));
+    scale = a_norm * x_norm;
+  }
+  PetscCall(KSPSetTolerances(ksp_, rtol, std::max(user_atol_, rtol * scale), dtol, maxits));
   // The discrete source is made consistent by construction; removing the constant is only a guard.
   if (null_space_) PetscCall(MatNullSpaceRemove(null_space_, b));
   PetscCall(VecNorm(b, NORM_2, &report->rhs_norm));
   PetscCall(KSPSolve(ksp_, b, x));
+  // the constant of a pure-Neumann pressure is arbitrary: fix it (mean zero), or it wanders from step
+  // to step through the warm start
+  if (null_space_) PetscCall(MatNullSpaceRemove(null_space_, x));
   PetscCall(KSPGetConvergedReason(ksp_, &report->reason));
   PetscCall(KSPGetIterationNumber(ksp_, &report->iterations));
   PetscCall(KSPGetResidualNorm(ksp_, &report->residual));

@@ -1,6 +1,7 @@
 #include "granular_isph/pressure_solver.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace granular_isph {
 
@@ -8,10 +9,11 @@ PressureSolver::~PressureSolver() {
   if (A_) MatDestroy(&A_);
 }
 
-PetscErrorCode PressureSolver::setUp(MPI_Comm comm) {
+PetscErrorCode PressureSolver::setUp(MPI_Comm comm, PpeLaplacian laplacian) {
   PetscFunctionBeginUser;
   comm_ = comm;
-  PetscCall(solver_.setUp(comm, "ppe_", KSPCG, 1e-10));
+  // the consistent Laplacian is not symmetric near a free surface: GMRES; the Morris one is: CG
+  PetscCall(solver_.setUp(comm, "ppe_", laplacian == PpeLaplacian::Consistent ? KSPGMRES : KSPCG, 1e-10));
   PetscFunctionReturn(0);
 }
 
@@ -28,43 +30,63 @@ void correctedGradient(const IsphContext &ctx, std::size_t i, std::int64_t k, co
 }
 } // namespace
 
-void assemblePressureRows(const IsphContext &ctx, double dt, RowBuffer *rows, std::vector<double> *rhs) {
+void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, RowBuffer *rows,
+                          std::vector<double> *rhs) {
   const Config &c = *ctx.config;
   const NeighborList &p = *ctx.pairs;
   const ParticleStore &s = *ctx.store;
   const double *vs = s.real(ctx.f->velocity_star), *rho = s.real(ctx.f->density);
-  const double *surface = s.real(ctx.f->free_surface);
+  const double *surface = s.real(ctx.f->free_surface), *pressure = s.real(ctx.f->pressure);
   const std::int64_t *row = s.integer(ctx.f->fluid_row);
   const double V = ctx.volume, rho0 = c.rho, alpha = c.ppe_density_relaxation;
   rows->clear();
   rhs->assign(ctx.fluid.size(), 0.0);
   for (std::size_t k = 0; k < ctx.fluid.size(); ++k) {
     const std::size_t i = ctx.fluid[k];
-    double diag = 0.0, div = 0.0, wall_term = 0.0;
+    double diag = 0.0, div = 0.0, surface_term = 0.0, wall_term = 0.0, b[3] = {0, 0, 0};
     const bool dirichlet = surface[i] > 0.5;
+    // pass 1: divergence of v*, and b_i = sum_j c_ij (x_j - x_i), the first-order error of the stencil
     for (auto e = p.begin(i); e < p.end(i); ++e) {
       const int j = p.j[e];
       double xij[3], g[3], dv[3];
-      const double r2 = ctx.pair(i, j, xij);
-      const double cij = ctx.laplacianWeight(e, r2);
+      const double cij = ctx.laplacianWeight(e, ctx.pair(i, j, xij));
       correctedGradient(ctx, i, e, xij, g);
-      for (int a = 0; a < 3; ++a) dv[a] = vs[3 * static_cast<std::size_t>(j) + a] - vs[3 * i + a];
-      div += V * dot3(dv, g);
-      if (ctx.isFluid(j)) {
-        diag += cij;
-        if (!dirichlet && surface[j] < 0.5) rows->add(static_cast<PetscInt>(row[j]), -V * cij);
-      } else {
-        // p_w - p_i = rho0 g . (x_w - x_i) = -rho0 g . x_ij
-        wall_term -= cij * rho0 * dot3(c.gravity.data(), xij);
+      for (int a = 0; a < 3; ++a) {
+        dv[a] = vs[3 * static_cast<std::size_t>(j) + a] - vs[3 * i + a];
+        b[a] -= cij * xij[a];
       }
+      div += V * dot3(dv, g);
+    }
+    if (!consistent) b[0] = b[1] = b[2] = 0.0;
+    // pass 2: weights c^_ij = c_ij - V b_i . (L_i grad W_ij), exact for linear p on any support
+    for (auto e = p.begin(i); e < p.end(i); ++e) {
+      const int j = p.j[e];
+      double xij[3], g[3];
+      const double r2 = ctx.pair(i, j, xij);
+      correctedGradient(ctx, i, e, xij, g);
+      const double cij = ctx.laplacianWeight(e, r2) - V * dot3(b, g);
+      // wall pairs: p_w - p_i = rho0 g . (x_w - x_i) = -rho0 g . x_ij, known
+      if (!ctx.isFluid(j)) {
+        wall_term -= cij * rho0 * dot3(c.gravity.data(), xij);
+        continue;
+      }
+      diag += cij;
+      if (dirichlet) continue;
+      if (surface[j] < 0.5)
+        rows->add(static_cast<PetscInt>(row[j]), -V * cij);
+      else
+        surface_term += cij * pressure[j]; // known Dirichlet value
     }
     if (diag <= 0.0) diag = 1.0; // an isolated particle: p = 0
     rows->add(static_cast<PetscInt>(row[i]), V * diag);
     rows->endRow();
-    if (dirichlet) continue;
+    if (dirichlet) {
+      (*rhs)[k] = V * diag * pressure[i];
+      continue;
+    }
     const double source = rho0 * div / dt + alpha * (rho0 - rho[i]) / (dt * dt);
-    // sum_fluid c_ij (p_i - p_j) = -source + sum_wall c_iw (p_w - p_i)
-    (*rhs)[k] = V * (-source + wall_term);
+    // sum_fluid c_ij (p_i - p_j) = -source + sum_surface c_ij p_j + sum_wall c_iw (p_w - p_i)
+    (*rhs)[k] = V * (-source + surface_term + wall_term);
   }
 }
 
@@ -73,23 +95,36 @@ PetscErrorCode PressureSolver::solve(const IsphContext &ctx, double dt, PetscInt
   PetscFunctionBeginUser;
   RowBuffer rows;
   std::vector<double> rhs;
-  assemblePressureRows(ctx, dt, &rows, &rhs);
+  // Without a free surface every support is full (walls fill them) and the correction has nothing to
+  // do; leaving it out keeps the singular pure-Neumann matrix symmetric, so removing the constant from
+  // the right-hand side makes it consistent.
+  const bool consistent = ctx.config->ppe_laplacian == PpeLaplacian::Consistent && surface_total > 0;
+  assemblePressureRows(ctx, dt, consistent, &rows, &rhs);
   if (A_) PetscCall(MatDestroy(&A_));
   PetscCall(assembleMatrix(comm_, rows, &A_));
   PetscCall(solver_.setOperator(A_, surface_total == 0));
-  Vec b, x;
+  Vec b, x, reference;
   PetscCall(MatCreateVecs(A_, &x, &b));
+  PetscCall(VecDuplicate(x, &reference));
   double *pressure = ctx.store->real(ctx.f->pressure);
-  PetscScalar *bb, *xx;
+  // size of the solution: the pressure itself, at least the hydrostatic pressure over one spacing
+  const Vec3 &g = ctx.config->gravity;
+  const double p_floor =
+      ctx.config->rho * std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]) * ctx.config->dx;
+  PetscScalar *bb, *xx, *rr;
   PetscCall(VecGetArray(b, &bb));
   PetscCall(VecGetArray(x, &xx));
+  PetscCall(VecGetArray(reference, &rr));
   for (PetscInt k = 0; k < nlocal; ++k) {
     bb[k] = rhs[k];
-    xx[k] = pressure[ctx.fluid[k]]; // warm start
+    xx[k] = pressure[ctx.fluid[k]]; // warm start: p^n (surface rows: their Dirichlet value)
+    rr[k] = std::fabs(pressure[ctx.fluid[k]]) + p_floor;
   }
   PetscCall(VecRestoreArray(b, &bb));
   PetscCall(VecRestoreArray(x, &xx));
-  PetscCall(solver_.solve(b, x, "ppe", ctx.step, report));
+  PetscCall(VecRestoreArray(reference, &rr));
+  PetscCall(solver_.solve(b, x, reference, "ppe", ctx.step, report));
+  PetscCall(VecDestroy(&reference));
   const PetscScalar *sol;
   PetscCall(VecGetArrayRead(x, &sol));
   for (PetscInt k = 0; k < nlocal; ++k) pressure[ctx.fluid[k]] = sol[k];
@@ -99,23 +134,81 @@ PetscErrorCode PressureSolver::solve(const IsphContext &ctx, double dt, PetscInt
   PetscFunctionReturn(0);
 }
 
-void correctVelocity(const IsphContext &ctx, double dt) {
+void setSurfacePressure(const IsphContext &ctx) {
   const Config &c = *ctx.config;
   const NeighborList &p = *ctx.pairs;
   ParticleStore &s = *ctx.store;
+  const double *surface = s.real(ctx.f->free_surface);
+  double *pressure = s.real(ctx.f->pressure);
+  for (std::size_t i : ctx.fluid) {
+    if (surface[i] < 0.5) continue;
+    // Colour gradients over all neighbours and over the fluid ones only. Where the surface meets a
+    // wall that rises above it, the first leans away from the wall and the second towards it by about
+    // the same angle: their bisector is the surface normal (exact for a level surface in a tank).
+    double all[3] = {0, 0, 0}, fluid[3] = {0, 0, 0};
+    for (auto e = p.begin(i); e < p.end(i); ++e) {
+      double xij[3];
+      ctx.pair(i, p.j[e], xij);
+      for (int a = 0; a < 3; ++a) {
+        all[a] += p.f[e] * xij[a];
+        if (ctx.isFluid(p.j[e])) fluid[a] += p.f[e] * xij[a];
+      }
+    }
+    const double na = std::sqrt(dot3(all, all)), nf = std::sqrt(dot3(fluid, fluid));
+    double gc[3];
+    for (int a = 0; a < 3; ++a) gc[a] = (na > 0 ? all[a] / na : 0.0) + (nf > 0 ? fluid[a] / nf : 0.0);
+    const double norm = std::sqrt(dot3(gc, gc));
+    // outward normal n = -grad C / |grad C|; the particle centre lies dx/2 below the surface
+    const double g_n = norm > 0 ? -dot3(c.gravity.data(), gc) / norm : 0.0;
+    pressure[i] = std::max(0.0, -c.rho * g_n) * 0.5 * c.dx;
+  }
+}
+
+void pressureGradient(const IsphContext &ctx, std::size_t i, const double *field, bool hydrostatic_walls,
+                      double *grad) {
+  const Config &c = *ctx.config;
+  const NeighborList &p = *ctx.pairs;
+  grad[0] = grad[1] = grad[2] = 0.0;
+  for (auto e = p.begin(i); e < p.end(i); ++e) {
+    const int j = p.j[e];
+    double xij[3], g[3];
+    ctx.pair(i, j, xij);
+    correctedGradient(ctx, i, e, xij, g);
+    double dp = 0.0;
+    if (ctx.isFluid(j))
+      dp = field[j] - field[i];
+    else if (hydrostatic_walls)
+      dp = -c.rho * dot3(c.gravity.data(), xij);
+    for (int a = 0; a < 3; ++a) grad[a] += ctx.volume * dp * g[a];
+  }
+  for (int a = c.dim; a < 3; ++a) grad[a] = 0.0;
+}
+
+void removeOldPressureGradient(const IsphContext &ctx, double dt) {
+  const Config &c = *ctx.config;
+  ParticleStore &s = *ctx.store;
+  double *vs = s.real(ctx.f->velocity_star);
+  const double *pressure = s.real(ctx.f->pressure), *v = s.real(ctx.f->velocity);
+  std::vector<double> grad(3 * ctx.fluid.size());
+  for (std::size_t k = 0; k < ctx.fluid.size(); ++k)
+    pressureGradient(ctx, ctx.fluid[k], pressure, true, &grad[3 * k]);
+  for (std::size_t k = 0; k < ctx.fluid.size(); ++k)
+    for (int a = 0; a < c.dim; ++a) vs[3 * ctx.fluid[k] + a] += dt / c.rho * grad[3 * k + a];
+  // walls: v_wall + dt g, what their hydrostatic pressure projects back onto v_wall
+  const std::int64_t *kind = s.integer(ctx.f->kind);
+  for (std::size_t i = 0; i < s.numOwned(); ++i)
+    if (kind[i] != kFluid)
+      for (int a = 0; a < c.dim; ++a) vs[3 * i + a] = v[3 * i + a] + dt * c.gravity[a];
+}
+
+void correctVelocity(const IsphContext &ctx, double dt) {
+  const Config &c = *ctx.config;
+  ParticleStore &s = *ctx.store;
   const double *vs = s.real(ctx.f->velocity_star), *pressure = s.real(ctx.f->pressure);
   double *v = s.real(ctx.f->velocity);
-  const double V = ctx.volume;
   for (std::size_t i : ctx.fluid) {
-    double grad[3] = {0, 0, 0};
-    for (auto e = p.begin(i); e < p.end(i); ++e) {
-      const int j = p.j[e];
-      double xij[3], g[3];
-      ctx.pair(i, j, xij);
-      correctedGradient(ctx, i, e, xij, g);
-      const double dp = ctx.isFluid(j) ? pressure[j] - pressure[i] : -c.rho * dot3(c.gravity.data(), xij);
-      for (int a = 0; a < 3; ++a) grad[a] += V * dp * g[a];
-    }
+    double grad[3];
+    pressureGradient(ctx, i, pressure, true, grad);
     for (int a = 0; a < 3; ++a) v[3 * i + a] = a < c.dim ? vs[3 * i + a] - dt / c.rho * grad[a] : 0.0;
   }
 }

@@ -23,9 +23,11 @@ Simulation::Simulation(MPI_Comm comm, Config config)
 
 PetscErrorCode Simulation::setFromOptions() {
   PetscFunctionBeginUser;
+  if (solvers_ready_) PetscFunctionReturn(0);
+  solvers_ready_ = true;
   if (config_.motion == Motion::Isph) {
     PetscCall(visc_.setUp(comm_));
-    PetscCall(ppe_.setUp(comm_));
+    PetscCall(ppe_.setUp(comm_, config_.ppe_laplacian));
   }
   PetscFunctionReturn(0);
 }
@@ -34,6 +36,7 @@ Simulation::~Simulation() = default;
 
 PetscErrorCode Simulation::setUp() {
   PetscFunctionBeginUser;
+  PetscCall(setFromOptions());
   const LogStages &stages = logStages();
   PetscCall(PetscLogStagePush(stages.setup));
   std::vector<OutputRecord> history;
@@ -67,6 +70,7 @@ PetscErrorCode Simulation::setUp() {
   output_ = std::make_unique<OutputWriter>(comm_, config_);
   PetscCall(output_->setUp(history, restarting ? clock_.step : -1));
   PetscCall(prepare());
+  if (!restarting && config_.motion == Motion::Isph) PetscCall(initialPressure());
   PetscCall(logStartup());
   if (!restarting) PetscCall(observe(false));
   interval_start_wall_ = MPI_Wtime();
@@ -186,7 +190,7 @@ PetscErrorCode Simulation::isphContext(IsphContext *ctx, PetscInt *nlocal) {
   ctx->kernel = &kernel_;
   ctx->volume = std::pow(config_.dx, config_.dim);
   ctx->eta2 = 1e-4 * config_.h() * config_.h();
-  ctx->step = clock_.step;
+  ctx->step = clock_.step + 1; // the step being computed
   std::vector<char> fluid(store_.numOwned());
   ctx->fluid.clear();
   const std::int64_t *kind = store_.integer(fields_.kind);
@@ -200,6 +204,36 @@ PetscErrorCode Simulation::isphContext(IsphContext *ctx, PetscInt *nlocal) {
   std::size_t singular = 0;
   correctionMatrices(op, &correction_, &singular);
   ctx->L = correction_.data();
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::initialPressure() {
+  PetscFunctionBeginUser;
+  // p^0: the projection of v^0 + dt g without viscosity, so that the first predictor already carries
+  // the pressure gradient (hydrostatic in a fluid at rest)
+  IsphContext ctx;
+  PetscInt nlocal = 0;
+  PetscCall(isphContext(&ctx, &nlocal));
+  const double dt = config_.dt;
+  double *vs = store_.real(fields_.velocity_star), *p = store_.real(fields_.pressure);
+  const double *v = store_.real(fields_.velocity);
+  for (std::size_t i = 0; i < store_.numOwned(); ++i) {
+    for (int d = 0; d < 3; ++d)
+      vs[3 * i + d] = v[3 * i + d] + (d < config_.dim ? dt * config_.gravity[d] : 0.0);
+    p[i] = 0.0;
+  }
+  PetscCall(pressureSolve(ctx, dt, nlocal));
+  interpolateWallPressure(ctx);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::pressureSolve(const IsphContext &ctx, double dt, PetscInt nlocal) {
+  PetscFunctionBeginUser;
+  PetscCall(halo_.gatherReal(&store_, fields_.velocity_star));
+  setSurfacePressure(ctx);
+  PetscCall(halo_.gatherReal(&store_, fields_.pressure));
+  PetscCall(ppe_.solve(ctx, dt, nlocal, surface_total_, &ppe_report_));
+  PetscCall(halo_.gatherReal(&store_, fields_.pressure));
   PetscFunctionReturn(0);
 }
 
@@ -237,10 +271,9 @@ PetscErrorCode Simulation::isphStep(double dt) {
         static_cast<long long>(clock_.step), speeds[0], speeds[1], config_.explicit_growth_limit,
         config_.nu * dt / (config_.dx * config_.dx), 0.125 * config_.h() * config_.h() / config_.nu);
   }
-  PetscCall(halo_.gatherReal(&store_, fields_.velocity_star));
-  // 1b. pressure Poisson equation and projection
-  PetscCall(ppe_.solve(ctx, dt, nlocal, surface_total_, &ppe_report_));
-  PetscCall(halo_.gatherReal(&store_, fields_.pressure));
+  // 1b. pressure Poisson equation for p^{n+1} from v^ = v* + dt grad p^n / rho0, and projection
+  removeOldPressureGradient(ctx, dt);
+  PetscCall(pressureSolve(ctx, dt, nlocal));
   correctVelocity(ctx, dt);
   interpolateWallPressure(ctx);
   // 1c. positions, with particle shifting

@@ -8,6 +8,7 @@ namespace {
 const char *const scheme_names[] = {"implicit", "explicit", nullptr};
 const char *const slip_names[] = {"no_slip", "free_slip", nullptr};
 const char *const surface_names[] = {"density", "div_r", "none", nullptr};
+const char *const laplacian_names[] = {"consistent", "morris", nullptr};
 } // namespace
 
 PetscErrorCode solverOptionsFromOptions(MPI_Comm comm, Config *c) {
@@ -45,6 +46,11 @@ PetscErrorCode solverOptionsFromOptions(MPI_Comm comm, Config *c) {
                &c->ppe_density_relaxation));
   GISPH_INPUT_CHECK(c->ppe_density_relaxation >= 0 && c->ppe_density_relaxation <= 1,
                     "-ppe_density_relaxation %g: must be in [0, 1]", c->ppe_density_relaxation);
+  int laplacian = static_cast<int>(c->ppe_laplacian);
+  PetscCall(readChoice(ctx, "-ppe_laplacian",
+                       "PPE Laplacian: consistent (Morris with its first-order error removed) or morris",
+                       laplacian_names, &laplacian));
+  c->ppe_laplacian = static_cast<PpeLaplacian>(laplacian);
   int method = static_cast<int>(c->free_surface_method);
   PetscCall(readChoice(
       ctx, "-free_surface_method",

@@ -2,8 +2,10 @@
 
 #include "granular_isph/boundary.hpp"
 #include "granular_isph/errors.hpp"
+#include "granular_isph/pressure_solver.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace granular_isph {
 
@@ -48,8 +50,11 @@ void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std
     }
     rows->add(static_cast<PetscInt>(row[i]), V * diag);
     rows->endRow();
+    double grad_p[3];
+    pressureGradient(ctx, i, s.real(ctx.f->pressure), true, grad_p);
     for (int d = 0; d < 3; ++d)
-      (*rhs)[3 * k + d] = d < c.dim ? V * (v[3 * i + d] + dt * c.gravity[d] + wall_rhs[d]) : 0.0;
+      (*rhs)[3 * k + d] =
+          d < c.dim ? V * (v[3 * i + d] + dt * (c.gravity[d] - grad_p[d] / c.rho) + wall_rhs[d]) : 0.0;
   }
 }
 
@@ -63,7 +68,9 @@ PetscErrorCode ViscousSolver::predictExplicit(const IsphContext &ctx, double dt)
   double *vs = s.real(ctx.f->velocity_star);
   const bool no_slip = c.wall_slip == WallSlip::NoSlip;
   for (std::size_t i : ctx.fluid) {
-    double acc[3] = {c.gravity[0], c.gravity[1], c.gravity[2]};
+    double acc[3];
+    pressureGradient(ctx, i, s.real(ctx.f->pressure), true, acc);
+    for (int d = 0; d < 3; ++d) acc[d] = c.gravity[d] - acc[d] / c.rho;
     for (auto e = p.begin(i); e < p.end(i); ++e) {
       const int j = p.j[e];
       double xij[3];
@@ -101,8 +108,11 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
   if (A_) PetscCall(MatDestroy(&A_));
   PetscCall(assembleMatrix(comm_, rows, &A_));
   PetscCall(solver_.setOperator(A_, false));
-  Vec b, xv;
+  Vec b, xv, reference;
   PetscCall(MatCreateVecs(A_, &xv, &b));
+  PetscCall(VecDuplicate(xv, &reference));
+  const Vec3 &g = ctx.config->gravity;
+  const double vref = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]) * dt;
   for (int d = 0; d < ctx.config->dim; ++d) {
     PetscScalar *bb, *xx;
     PetscCall(VecGetArray(b, &bb));
@@ -113,8 +123,11 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
     }
     PetscCall(VecRestoreArray(b, &bb));
     PetscCall(VecRestoreArray(xv, &xx));
+    // size of the solution: |v^n| plus the velocity gravity gives in one step
+    PetscCall(VecCopy(xv, reference));
+    PetscCall(VecShift(reference, vref));
     SolveReport r;
-    PetscCall(solver_.solve(b, xv, "visc", ctx.step, &r));
+    PetscCall(solver_.solve(b, xv, reference, "visc", ctx.step, &r));
     report->iterations += r.iterations;
     report->residual = std::max(report->residual, r.residual);
     const PetscScalar *sol;
@@ -124,6 +137,7 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
   }
   PetscCall(VecDestroy(&b));
   PetscCall(VecDestroy(&xv));
+  PetscCall(VecDestroy(&reference));
   PetscFunctionReturn(0);
 }
 

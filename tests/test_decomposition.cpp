@@ -40,6 +40,7 @@ Config periodicChannel(int dim) {
   walls.layers = 3;
   walls.faces = {false, false, true, true, false, false};
   c.boxes.push_back(walls);
+  c.motion = Motion::None;
   c.output_dir = scratchDir("channel" + std::to_string(dim));
   c.output_interval = 1e9;
   c.t_end = 1.0;

@@ -51,7 +51,8 @@ def errors(output_dir, width=None, step=None, steady=False):
         width = box[3] - box[1]
     umax = F * width**2 / (8 * nu)
     exact = analytic(y, np.inf if steady else t, F, nu, width)
-    centre = np.abs(y - width / 2) < 0.51 * (y.max() - y.min()) / max(1, len(np.unique(np.round(y, 12))) - 1)
+    dx = float(opts["-dx"])
+    centre = np.abs(y - width / 2) < 0.51 * dx  # the two layers next to the centre line
     return {
         "time": t,
         "u_max_analytic": umax,

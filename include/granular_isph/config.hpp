@@ -21,6 +21,7 @@ enum class Motion { Isph, None, Rotation, Uniform };
 enum class ViscosityScheme { Implicit, Explicit };
 enum class WallSlip { NoSlip, FreeSlip };
 enum class FreeSurfaceMethod { Density, DivR, None };
+enum class PpeLaplacian { Consistent, Morris };
 enum class Rheology { Newtonian, Bingham, MohrCoulombBingham, MuI };
 enum ParticleKind : int { kFluid = 0, kWall = 1, kStructure = 2 };
 
@@ -65,6 +66,7 @@ struct Config {
   WallSlip wall_slip = WallSlip::NoSlip;
   double wall_beta_max = 10.0;
   double ppe_density_relaxation = 0.0;
+  PpeLaplacian ppe_laplacian = PpeLaplacian::Consistent;
   FreeSurfaceMethod free_surface_method = FreeSurfaceMethod::Density;
   double free_surface_threshold = 0.9;
   double shifting_coefficient = 2.0;

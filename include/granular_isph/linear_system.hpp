@@ -52,13 +52,17 @@ public:
   // Sets a new operator (the preconditioner is rebuilt once for it).
   PetscErrorCode setOperator(Mat A, bool constant_null_space);
   // Solves with x as the initial guess; stops with an error naming `system` and `step` when the KSP
-  // diverges or the solution is not finite.
-  PetscErrorCode solve(Vec b, Vec x, const char *system, long long step, SolveReport *report);
+  // diverges or the solution is not finite. `reference` (may be null): a vector of the solution's
+  // size; it sets an absolute residual floor rtol |A|_inf |reference|.
+  PetscErrorCode solve(Vec b, Vec x, Vec reference, const char *system, long long step, SolveReport *report);
   KSP ksp() const { return ksp_; }
 
 private:
   KSP ksp_ = nullptr;
   MatNullSpace null_space_ = nullptr;
+  PetscInt local_rows_ = -1, global_rows_ = -1;
+  Mat op_ = nullptr;
+  PetscReal user_atol_ = -1.0;
 };
 
 } // namespace granular_isph

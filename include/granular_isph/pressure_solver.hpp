@@ -1,20 +1,34 @@
 #pragma once
-// The pressure Poisson equation and the projection (eq. 5):
-//   (1/rho0) lap p_i = div(v*)_i / dt + alpha (rho0 - rho_i) / (rho0 dt^2)       (Asai et al. 2012,
+// The pressure Poisson equation and the projection (eq. 5). The predictor carries -grad p^n (see
+// viscous_solver.hpp); it is taken out again before the projection, v^ = v* + dt grad p^n / rho0, and
+// the full pressure is solved from v^ at the current positions (not an increment: an increment carried
+// by moving particles keeps p^n at a displaced particle, and the gradient of that stale value pushes
+// the particle further, which made a fluid sliding over a wall unstable):
+//   (1/rho0) lap p_i = div(v^)_i / dt + alpha (rho0 - rho_i) / (rho0 dt^2)      (Asai et al. 2012,
 //   doi 10.1155/2012/139583: divergence-free source stabilised by a relaxed density-invariance term)
-// with the Morris Laplacian, the corrected divergence, and
-//  - free surface: Dirichlet p = 0 on flagged particles (their rows are identities, their columns drop
-//    out of the other rows, so the matrix stays symmetric);
+// with the corrected divergence, the Laplacian
+//   (lap p)_i = sum_j c^_ij (p_j - p_i),  c^_ij = c_ij - V b_i . (L_i grad_i W_ij),  b_i = sum_j c_ij (x_j -
+//   x_i)
+// (c_ij the Morris weight; the b_i term removes the first-order error of a truncated support, so the
+// Laplacian of a linear field is zero also next to the free surface, where the plain Morris form gives
+// a spurious source; -ppe_laplacian morris drops it), and
+//  - free surface: Dirichlet condition on flagged particles (their rows are identities, their columns
+//    drop out of the other rows, so the matrix stays symmetric). The value is the hydrostatic pressure
+//    half a particle spacing below the surface, p_s = max(0, -rho0 g . n) dx / 2 with the outward normal
+//    n = -grad C / |grad C|: a particle's centre lies dx/2 inside the fluid, so p = 0 there would put the
+//    surface dx/2 too low (an error dx / (2 H) in every pressure of a column of depth H);
 //  - walls: a hydrostatic-consistent Neumann condition through the wall particles: in the sums of
 //    fluid particle i, wall particle w carries p_w = p_i + rho0 g . (x_w - x_i), so a wall pair adds
-//    only a known term c_iw rho0 g . (x_w - x_i) to the right-hand side. A fluid at rest in a tank is
+//    only a known term c^_iw rho0 g . (x_w - x_i) to the right-hand side. Consistently the wall's
+//    v^ = v_wall + dt g (what that pressure projects back onto v_wall). A fluid at rest in a tank is
 //    then an exact discrete solution.
-// Rows are scaled by V_i: the matrix is symmetric positive (semi-)definite. Without any free-surface
-// particle the constant is its null space, attached to the matrix. KSP prefix ppe_ (default CG +
-// BoomerAMG, warm start from the previous pressure).
+// Rows are scaled by V_i. With the Morris Laplacian the matrix is symmetric positive (semi-)definite
+// (default KSP CG); the consistent one is symmetric only where supports are full (default GMRES).
+// Without any free-surface particle the constant is its null space, attached to the matrix. KSP
+// prefix ppe_, preconditioner BoomerAMG, warm start from the previous pressure.
 //
-// Correction: v^{n+1} = v* - (dt / rho0) grad p, with the corrected difference gradient (exact for
-// the linear hydrostatic field) and the same wall pressures.
+// Correction: v^{n+1} = v^ - (dt / rho0) grad p^{n+1}, with the corrected difference gradient (exact
+// for linear fields, so for the hydrostatic one) and the same wall pressures.
 #include "granular_isph/isph_context.hpp"
 #include "granular_isph/linear_system.hpp"
 
@@ -22,9 +36,9 @@ namespace granular_isph {
 
 class PressureSolver {
 public:
-  PetscErrorCode setUp(MPI_Comm comm);
-  // Solves for the pressure of the owned fluid particles. `surface_total` is the global number of
-  // free-surface particles (0: pure Neumann, constant null space).
+  PetscErrorCode setUp(MPI_Comm comm, PpeLaplacian laplacian);
+  // Solves for the pressure of the owned fluid particles from velocity_star (= v^). `surface_total`
+  // is the global number of free-surface particles (0: pure Neumann, constant null space).
   PetscErrorCode solve(const IsphContext &ctx, double dt, PetscInt nlocal_rows, std::int64_t surface_total,
                        SolveReport *report);
   Mat matrix() const { return A_; }
@@ -37,9 +51,21 @@ private:
 };
 
 // Assembles the V_i-scaled PPE rows and their right-hand sides.
-void assemblePressureRows(const IsphContext &ctx, double dt, RowBuffer *rows, std::vector<double> *rhs);
+void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, RowBuffer *rows,
+                          std::vector<double> *rhs);
 
-// v^{n+1} = v* - dt/rho0 grad p for the owned fluid particles (pressure gathered to the ghosts).
+// Dirichlet values of the owned free-surface particles (before the solve; gather them to the ghosts).
+void setSurfacePressure(const IsphContext &ctx);
+
+// Corrected gradient of a fluid field at owned particle i; wall pairs carry the hydrostatic
+// difference rho0 g . (x_w - x_i) when `hydrostatic_walls`, else none.
+void pressureGradient(const IsphContext &ctx, std::size_t i, const double *field, bool hydrostatic_walls,
+                      double *grad);
+
+// v^ = v* + dt/rho0 grad p^n (fluid; p^n gathered to the ghosts) and v^ = v_wall + dt g (walls).
+void removeOldPressureGradient(const IsphContext &ctx, double dt);
+
+// v^{n+1} = v^ - dt/rho0 grad p^{n+1} for the owned fluid particles (pressure gathered to the ghosts).
 void correctVelocity(const IsphContext &ctx, double dt);
 
 // Wall and structure particles receive the Shepard interpolation of the fluid pressure plus the

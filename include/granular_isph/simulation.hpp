@@ -58,6 +58,8 @@ private:
   PetscErrorCode prepare();
   PetscErrorCode move();
   PetscErrorCode isphStep(double dt);
+  PetscErrorCode initialPressure();
+  PetscErrorCode pressureSolve(const IsphContext &ctx, double dt, PetscInt nlocal);
   double chooseDt() const;
   PetscErrorCode observe(bool force_output);
   PetscErrorCode logStartup() const;
@@ -83,6 +85,7 @@ private:
   std::int64_t surface_total_ = 0;
   double density_scale_ = 1.0; // lattice kernel sum: summation density / this = rho0 in a full lattice
   double max_speed_ = 0.0;
+  bool solvers_ready_ = false;
   double interval_start_wall_ = 0.0;
   std::int64_t interval_start_step_ = 0;
   double step_start_wall_ = 0.0;
