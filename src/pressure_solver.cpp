@@ -213,6 +213,42 @@ void correctVelocity(const IsphContext &ctx, double dt) {
   }
 }
 
+std::size_t enforceWallContact(const IsphContext &ctx) {
+  const Config &c = *ctx.config;
+  const NeighborList &p = *ctx.pairs;
+  ParticleStore &s = *ctx.store;
+  const double *normal = s.real(ctx.f->wall_normal);
+  const double *depth = s.real(ctx.f->wall_depth);
+  double *v = s.real(ctx.f->velocity);
+  const double contact = 0.5 * c.dx;
+  std::size_t count = 0;
+  for (std::size_t i : ctx.fluid) {
+    // the nearest wall face among the wall neighbours
+    double best = contact;
+    int nearest = -1;
+    for (auto e = p.begin(i); e < p.end(i); ++e) {
+      const int j = p.j[e];
+      if (ctx.isFluid(j) || depth[j] <= 0.0) continue;
+      double xij[3];
+      ctx.pair(i, j, xij);
+      const double d = dot3(&normal[3 * j], xij) - depth[j];
+      if (d < best) {
+        best = d;
+        nearest = j;
+      }
+    }
+    if (nearest < 0) continue;
+    const double *n = &normal[3 * nearest];
+    double rel[3];
+    for (int a = 0; a < 3; ++a) rel[a] = v[3 * i + a] - v[3 * static_cast<std::size_t>(nearest) + a];
+    const double vn = dot3(rel, n);
+    if (vn >= 0.0) continue;
+    for (int a = 0; a < c.dim; ++a) v[3 * i + a] -= vn * n[a];
+    ++count;
+  }
+  return count;
+}
+
 void interpolateWallPressure(const IsphContext &ctx) {
   const Config &c = *ctx.config;
   const NeighborList &p = *ctx.pairs;

@@ -143,8 +143,26 @@ PetscErrorCode Simulation::prepare() {
   }
   max_speed_ = maxSpeed();
   PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &max_speed_, 1, MPI_DOUBLE, MPI_MAX, comm_));
-  PetscCheck(std::isfinite(max_speed_), comm_, PETSC_ERR_FP, "non-finite velocity at step %lld",
+  PetscCheck(std::isfinite(max_speed_), comm_, PETSC_ERR_NOT_CONVERGED,
+             "step %lld: a velocity is not finite: the flow diverged; the last good output is intact",
              static_cast<long long>(clock_.step));
+  if (config_.motion == Motion::Isph) {
+    double limit = config_.speed_limit;
+    if (limit < 0) {
+      double diagonal2 = 0.0, g2 = 0.0;
+      for (int a = 0; a < config_.dim; ++a) {
+        diagonal2 +=
+            (config_.domain_hi[a] - config_.domain_lo[a]) * (config_.domain_hi[a] - config_.domain_lo[a]);
+        g2 += config_.gravity[a] * config_.gravity[a];
+      }
+      limit = 10.0 * std::sqrt(2.0 * std::sqrt(g2) * std::sqrt(diagonal2)) + 10.0;
+    }
+    PetscCheck(
+        max_speed_ <= limit, comm_, PETSC_ERR_NOT_CONVERGED,
+        "step %lld: the maximum speed %g m/s exceeds -speed_limit %g m/s: the flow diverged; the last good "
+        "output is intact. Try a smaller -dt or -cfl",
+        static_cast<long long>(clock_.step), max_speed_, limit);
+  }
   PetscCall(PetscLogStagePop());
   PetscFunctionReturn(0);
 }
@@ -275,6 +293,7 @@ PetscErrorCode Simulation::isphStep(double dt) {
   removeOldPressureGradient(ctx, dt);
   PetscCall(pressureSolve(ctx, dt, nlocal));
   correctVelocity(ctx, dt);
+  enforceWallContact(ctx);
   interpolateWallPressure(ctx);
   // 1c. positions, with particle shifting
   std::vector<double> shift;

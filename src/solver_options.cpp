@@ -30,6 +30,11 @@ PetscErrorCode solverOptionsFromOptions(MPI_Comm comm, Config *c) {
     GISPH_INPUT_CHECK(c->explicit_growth_limit > 1, "-explicit_growth_limit %g: must be > 1",
                       c->explicit_growth_limit);
   }
+  PetscCall(
+      readReal(ctx, "-speed_limit",
+               "the run stops as diverged when a particle is faster than this; < 0: 10 sqrt(2 |g| L) + 10 "
+               "with L the domain diagonal [m/s]",
+               &c->speed_limit));
   int slip = static_cast<int>(c->wall_slip);
   PetscCall(readChoice(ctx, "-wall_slip", "tangential wall condition", slip_names, &slip));
   c->wall_slip = static_cast<WallSlip>(slip);

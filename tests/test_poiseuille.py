@@ -87,6 +87,13 @@ def main():
     ours = [l for l in proc.stderr.splitlines() if l.startswith("granular_isph:")]
     results.append((f"explicit at nu dt/dx^2 = 10 stops: exit {proc.returncode}, '{ours[0] if ours else ''}'",
                     proc.returncode != 0 and len(ours) == 1 and "unstable" in ours[0]))
+    # a diverging run is detected and stopped, not continued: here the limit is set below u_max
+    out = lib.scratch("poiseuille_speed_limit")
+    proc = lib.run(["-options_file", CASE, "-speed_limit", "0.01", "-output_dir", out], ranks=2, check=False)
+    ours = [l for l in proc.stderr.splitlines() if l.startswith("granular_isph:")]
+    results.append((f"speed above -speed_limit stops the run: exit {proc.returncode}, '{ours[0] if ours else ''}'",
+                    proc.returncode == 2 and len(ours) == 1 and "-speed_limit" in ours[0]
+                    and os.path.exists(os.path.join(out, "fields.xmf"))))
     return lib.report(results)
 
 

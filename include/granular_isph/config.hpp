@@ -72,6 +72,7 @@ struct Config {
   double shifting_coefficient = 2.0;
   double shifting_max = 0.1;
   double explicit_growth_limit = 10.0;
+  double speed_limit = -1.0; // [m/s]; < 0: 10 sqrt(2 |g| L) + 10, L the domain diagonal
   // Domain and decomposition
   bool domain_given = false;
   Vec3 domain_lo{0, 0, 0}, domain_hi{0, 0, 0};

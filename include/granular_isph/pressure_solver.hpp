@@ -68,6 +68,12 @@ void removeOldPressureGradient(const IsphContext &ctx, double dt);
 // v^{n+1} = v^ - dt/rho0 grad p^{n+1} for the owned fluid particles (pressure gathered to the ghosts).
 void correctVelocity(const IsphContext &ctx, double dt);
 
+// Non-penetration: a fluid particle closer than dx/2 to a wall face (through the wall particles'
+// normals and depths) loses the part of its velocity, relative to the wall, that points into the wall.
+// The PPE keeps particles off walls where it acts; this catches free-surface particles (the tip of a
+// front running along a bed), whose Dirichlet pressure cannot push back. Returns the count.
+std::size_t enforceWallContact(const IsphContext &ctx);
+
 // Wall and structure particles receive the Shepard interpolation of the fluid pressure plus the
 // hydrostatic difference (Adami et al. 2012, doi 10.1016/j.jcp.2012.05.005): for output and forces.
 void interpolateWallPressure(const IsphContext &ctx);

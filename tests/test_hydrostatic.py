@@ -1,0 +1,54 @@
+"""Hydrostatic tank (benchmarks.md 6.1), 2D: W = 1 m, H = 0.5 m, dx = 1 cm, rho 1000, g 9.81.
+ - pressure on the vertical centre line within 0.5 % of rho g H of rho g (H - z) after settling;
+ - force per metre on the bottom within 1 % of rho g H W, on each side wall within 2 % of rho g H^2/2
+   (wall pressures of the first wall layer, taken to the wall face hydrostatically);
+ - maximum speed <= 1e-4 sqrt(g H) after settling (t = 2 s, 200 steps), and still after ten times as
+   many steps (t = 20 s)."""
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(__file__))
+import gisph_testlib as lib
+
+CASE = os.path.join(lib.INPUT_DIR, "hydrostatic_2d.opts")
+RHO, G, H, W, DX = 1000.0, 9.81, 0.5, 1.0, 0.01
+
+
+def check(data, label, results):
+    kind, x, p, v = data["kind"], data["position"], data["pressure"], data["velocity"]
+    fluid = kind == 0
+    speed = np.linalg.norm(v[fluid], axis=1).max()
+    limit = 1e-4 * np.sqrt(G * H)
+    results.append((f"{label}: max speed {speed:.2e} <= 1e-4 sqrt(gH) = {limit:.2e} m/s", speed <= limit))
+    line = fluid & (np.abs(x[:, 0] - 0.5 * W) < 0.51 * DX)
+    err = np.max(np.abs(p[line] - RHO * G * (H - x[line, 1]))) / (RHO * G * H)
+    results.append((f"{label}: centre-line pressure within {100 * err:.3f} % of rho g H (<= 0.5 %)", err <= 0.005))
+    wall = kind == 1
+    bottom = wall & (x[:, 1] < 0) & (x[:, 1] > -DX) & (x[:, 0] > 0) & (x[:, 0] < W)
+    face = p[bottom] - RHO * G * 0.5 * DX  # first layer lies dx/2 below the face
+    f_bottom = np.sum(face) * DX
+    exact = RHO * G * H * W
+    results.append((f"{label}: bottom force {f_bottom:.1f} N/m vs {exact:.1f} ({100 * (f_bottom / exact - 1):+.2f} %, <= 1 %)",
+                    abs(f_bottom / exact - 1) <= 0.01))
+    for name, side in (("left", (x[:, 0] < 0) & (x[:, 0] > -DX)), ("right", (x[:, 0] > W) & (x[:, 0] < W + DX))):
+        sel = wall & side & (x[:, 1] > 0)
+        f_side = np.sum(np.clip(p[sel], 0, None)) * DX
+        exact = RHO * G * H**2 / 2
+        results.append((f"{label}: {name} wall force {f_side:.1f} N/m vs {exact:.2f} "
+                        f"({100 * (f_side / exact - 1):+.2f} %, <= 2 %)", abs(f_side / exact - 1) <= 0.02))
+
+
+def main():
+    results = []
+    out = lib.scratch("hydrostatic2d")
+    lib.run(["-options_file", CASE, "-t_end", "20", "-output_interval", "2", "-output_dir", out,
+             "-log_interval", "500"], ranks=2, timeout=900)
+    check(lib.read_step(out, "000200"), "t = 2 s (200 steps)", results)
+    check(lib.read_step(out), "t = 20 s (2000 steps)", results)
+    return lib.report(results)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
