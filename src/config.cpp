@@ -292,6 +292,9 @@ PetscErrorCode configFromOptions(MPI_Comm comm, Config *config) {
   if (config->motion == Motion::Isph || config->help) PetscCall(solverOptionsFromOptions(comm, config));
   PetscCall(sceneOptionsFromOptions(comm, config));
   PetscCall(readOutput(comm, config));
+  GISPH_INPUT_CHECK(config->motion != Motion::Isph || config->rheology == Rheology::Newtonian || config->help,
+                    "-rheology %s: not implemented yet; the ISPH step supports -rheology newtonian only",
+                    rheology_names[static_cast<int>(config->rheology)]);
   PetscFunctionReturn(0);
 }
 

@@ -37,6 +37,7 @@ def main():
         ("dim 4", replace(GOOD, "-dim", "4"), "-dim"),
         ("unknown rheology", GOOD + ["-rheology", "sand"], "-rheology"),
         ("unknown kernel", GOOD + ["-kernel", "gaussian"], "-kernel"),
+        ("rheology not implemented yet", GOOD + ["-rheology", "mu_i"], "not implemented"),
         ("box outside the domain", replace(GOOD, "-fluid_box_0", "0.5,0.5,1.5,0.9"), "-fluid_box_0"),
         ("box with hi < lo", replace(GOOD, "-fluid_box_0", "0.6,0.2,0.2,0.6"), "-fluid_box_0"),
         ("wall layers outside the domain", GOOD + ["-wall_box_0", "0,0,1,1"], "-wall_box_0"),

@@ -26,9 +26,11 @@ docs/bench/foundation_ratio.csv (2-rank / 1-rank ratios) and docs/bench/foundati
 
 import argparse
 import csv
+import hashlib
 import math
 import os
 import re
+import resource
 import shutil
 import statistics
 import subprocess
@@ -102,11 +104,24 @@ def parse_stage_csv(path):
     return times
 
 
+def busy_seconds():
+    """CPU seconds spent by the whole machine (all processes, all cores) since boot, from /proc/stat."""
+    with open("/proc/stat") as f:
+        v = [int(x) for x in f.readline().split()[1:]]
+    busy = sum(v[:8]) - v[3] - v[4]  # user nice system idle iowait irq softirq steal: all but idle, iowait
+    return busy / os.sysconf("SC_CLK_TCK")
+
+
+def children_seconds():
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 class BenchError(RuntimeError):
     pass
 
 
-def run_one(binary, env, n, ranks, steps, args, repeat):
+def run_one(binary, binary_sha, env, n, ranks, steps, args, repeat):
     expected = n ** 3
     work = tempfile.mkdtemp(prefix=f"gisph_bench_{n}_{ranks}_")
     out_dir = os.path.join(work, "out")
@@ -114,9 +129,11 @@ def run_one(binary, env, n, ranks, steps, args, repeat):
     opts = case_options(n, steps, args.dx, args.dt, args.output_every, args.corner_shift)
     cmd = ["mpirun", "-n", str(ranks), binary] + opts + [
         "-output_dir", out_dir, "-log_view", f":{log_csv}:ascii_csv", "-memory_view"]
-    t0 = time.perf_counter()
+    t0, busy0, mine0 = time.perf_counter(), busy_seconds(), children_seconds()
     proc = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=ROOT)
     wall = time.perf_counter() - t0
+    # cores kept busy by other processes of the shared machine during this run (0 = quiet)
+    foreign = max(0.0, (busy_seconds() - busy0) - (children_seconds() - mine0)) / wall
     text = proc.stdout + proc.stderr
     try:
         if proc.returncode != 0:
@@ -153,6 +170,8 @@ def run_one(binary, env, n, ranks, steps, args, repeat):
         checkpoints = 1 if os.path.exists(os.path.join(out_dir, "checkpoint.h5")) else 0
         if checkpoints != 1:
             raise BenchError("no checkpoint.h5 at the end of the run")
+        step_file_bytes = os.path.getsize(os.path.join(out_dir, "steps", f"{steps:06d}.h5"))
+        checkpoint_bytes = os.path.getsize(os.path.join(out_dir, "checkpoint.h5"))
     except BenchError as e:
         raise BenchError(f"{e}\ncommand: {' '.join(cmd)}") from None
     finally:
@@ -162,7 +181,7 @@ def run_one(binary, env, n, ranks, steps, args, repeat):
              "State": steps + 1, "Output": steps + 1}
     writes = field_writes + checkpoints
     row = {"particles": expected, "ranks": ranks, "repeat": repeat, "steps": steps,
-           "field_writes": field_writes, "checkpoint_writes": checkpoints}
+           "field_writes": field_writes, "checkpoint_writes": checkpoints, "binary_sha256": binary_sha}
     for s in STAGES:
         row[f"{s.lower()}_s_max"] = max(stage_times[s].values())
     for s, key in PER_STEP.items():
@@ -177,6 +196,9 @@ def run_one(binary, env, n, ranks, steps, args, repeat):
     row["memory_bytes_total"] = mem_total
     row["memory_bytes_per_particle"] = mem_total / expected
     row["wall_s"] = wall
+    row["step_file_bytes"] = step_file_bytes
+    row["checkpoint_bytes"] = checkpoint_bytes
+    row["foreign_cpu_cores"] = foreign
     row["owned_per_rank_start"] = " ".join(map(str, per_rank))
     row["imbalance_end"] = final_imbalance
     row["repartitions"] = repartitions
@@ -255,13 +277,25 @@ def main():
     env = mpi_env()
     info = machine_info()
     os.makedirs(args.out, exist_ok=True)
+    # Run a private copy of the binary: a rebuild of build/ during the benchmark cannot change it mid-way.
+    bin_dir = tempfile.mkdtemp(prefix="gisph_bench_bin_")
+    binary = os.path.join(bin_dir, "granular_isph")
+    shutil.copy2(args.binary, binary)
+    with open(binary, "rb") as f:
+        sha = hashlib.sha256(f.read()).hexdigest()[:16]
+    git = lambda *a: subprocess.run(["git", "-C", ROOT, *a], capture_output=True, text=True).stdout.strip()
+    dirty = "dirty" if git("status", "--porcelain", "--", "src", "include", "CMakeLists.txt") else "clean"
+    print(f"binary {args.binary} (mtime {time.strftime('%Y-%m-%d %H:%M:%S', time.localtime(os.path.getmtime(args.binary)))}, "
+          f"sha256 {sha}), git {git('rev-parse', '--short', 'HEAD')} with src/include {dirty}", flush=True)
     print(f"machine: {info['nproc']} cores, {info['cpu']}, {info['mem_gib']:.1f} GiB; "
           f"load average at start {open('/proc/loadavg').read().split()[:3]}", flush=True)
     t_start = time.perf_counter()
     runs = []
     raw_columns = (["particles", "ranks", "repeat", "steps", "field_writes", "checkpoint_writes"]
                    + [f"{s.lower()}_s_max" for s in STAGES] + ["setup_s_max"] + MEDIAN_COLUMNS
-                   + ["owned_per_rank_start", "imbalance_end", "repartitions", "lost_particles"])
+                   + ["owned_per_rank_start", "imbalance_end", "repartitions", "lost_particles",
+                      "loadavg1_before", "foreign_cpu_cores", "step_file_bytes", "checkpoint_bytes",
+                      "binary_sha256"])
     # repeats outermost, so that slow drifts of the shared machine hit every configuration alike
     for rep in range(args.repeats):
         for n in sizes:
@@ -269,17 +303,20 @@ def main():
                 steps = steps_for(n)
                 print(f"repeat {rep + 1}/{args.repeats}: {n ** 3} particles, {ranks} rank(s), {steps} steps ... ",
                       end="", flush=True)
+                load = float(open("/proc/loadavg").read().split()[0])
                 try:
-                    row = run_one(args.binary, env, n, ranks, steps, args, rep)
+                    row = run_one(binary, sha, env, n, ranks, steps, args, rep)
                 except BenchError as e:
                     print("FAILED")
                     write_csv(os.path.join(args.out, "foundation_runs.csv"), runs, raw_columns)
                     sys.exit(f"benchmark run failed: {e}")
+                row["loadavg1_before"] = load
                 runs.append(row)
                 print(f"{row['wall_s']:.1f} s wall, neighbours {fmt_us(row['neighbours_s_per_particle_step'])} "
-                      f"us/particle/step", flush=True)
+                      f"us/particle/step, other processes used {row['foreign_cpu_cores']:.2f} cores", flush=True)
                 write_csv(os.path.join(args.out, "foundation_runs.csv"), runs, raw_columns)
     bench_wall = time.perf_counter() - t_start
+    shutil.rmtree(bin_dir, ignore_errors=True)
 
     medians = []
     for n in sizes:
@@ -289,12 +326,16 @@ def main():
                  "field_writes": group[0]["field_writes"], "repeats": len(group)}
             for c in MEDIAN_COLUMNS:
                 m[c] = statistics.median(r[c] for r in group)
+            m["foreign_cpu_cores_max"] = max(r["foreign_cpu_cores"] for r in group)
+            m["step_file_bytes"] = group[0]["step_file_bytes"]
+            m["checkpoint_bytes"] = group[0]["checkpoint_bytes"]
             m["repartitions"] = sum(r["repartitions"] for r in group)
             m["lost_particles"] = sum(r["lost_particles"] for r in group)
             medians.append(m)
     write_csv(os.path.join(args.out, "foundation.csv"), medians,
               ["particles", "ranks", "steps", "field_writes", "repeats"] + MEDIAN_COLUMNS
-              + ["repartitions", "lost_particles"])
+              + ["foreign_cpu_cores_max", "step_file_bytes", "checkpoint_bytes", "repartitions",
+                 "lost_particles"])
 
     ratio_keys = [c for c in MEDIAN_COLUMNS if c not in ("memory_bytes_total", "neighbours_max_over_min_rank",
                                                       "state_gather_wait_s_per_step")]
