@@ -80,8 +80,14 @@ PetscErrorCode OutputWriter::setUp(const std::vector<OutputRecord> &history, std
   PetscCallMPI(MPI_Bcast(&status, 1, MPI_INT, 0, comm_));
   PetscCheck(status == 0, PETSC_COMM_SELF, PETSC_ERR_USER_INPUT,
              "-output_dir %s: cannot create the directory", config_.output_dir.c_str());
-  for (const auto &h : history)
-    if (h.step <= restart_step) history_.push_back(h);
+  // a restart into another -output_dir has none of the earlier step files: index only those present
+  for (const auto &h : history) {
+    FILE *f = h.step <= restart_step ? std::fopen(stepFile(h.step).c_str(), "rb") : nullptr;
+    if (f) {
+      std::fclose(f);
+      history_.push_back(h);
+    }
+  }
   if (rank_ != 0) PetscFunctionReturn(0);
   const std::string csv = config_.output_dir + "/steps.csv";
   const char *header = "step,time,dt,picard_its,visc_its,ppe_its,max_speed,wall_seconds\n";

@@ -188,7 +188,7 @@ PetscErrorCode buildScene(MPI_Comm comm, Config *c, ParticleStore *store, const 
   PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &total, 1, MPI_INT64_T, MPI_SUM, comm));
   GISPH_INPUT_CHECK(total > 0,
                     "the scene has no particles: give -fluid_box_0 (or another primitive) or -scene_file");
-  // 2. the domain: given, or the particle bounds padded by four supports
+  // 2. the domain: given, or the particle bounds padded by dx/2 + four supports
   const double *x = store->real(f.position);
   if (!c->domain_given) {
     double lo[3], hi[3];
@@ -204,10 +204,16 @@ PetscErrorCode buildScene(MPI_Comm comm, Config *c, ParticleStore *store, const 
     PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, lo, 3, MPI_DOUBLE, MPI_MIN, comm));
     PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, hi, 3, MPI_DOUBLE, MPI_MAX, comm));
     const double pad = 0.5 * c->dx + 4.0 * c->support();
+    std::string lo_text, hi_text;
     for (int a = 0; a < d; ++a) {
       c->domain_lo[a] = lo[a] - pad;
       c->domain_hi[a] = hi[a] + pad;
+      lo_text += (a ? "," : "") + formatReal(c->domain_lo[a]);
+      hi_text += (a ? "," : "") + formatReal(c->domain_hi[a]);
     }
+    // the options in effect must reproduce the run
+    c->record("-domain_lo", lo_text);
+    c->record("-domain_hi", hi_text);
   }
   // 3. every particle inside the domain; report the first primitive that is not
   int first_outside = std::numeric_limits<int>::max();

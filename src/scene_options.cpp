@@ -21,7 +21,8 @@ const char *familyName(BoxPrimitive::Family f) {
   return "?";
 }
 const char *const face_names[] = {"xlo", "xhi", "ylo", "yhi", "zlo", "zhi"};
-const char *const kind_names[] = {"fluid", "wall", "structure", nullptr};
+// kinds a wall or solid box can hold, in ParticleKind order after fluid
+const char *const wall_kind_names[] = {"wall", "structure", nullptr};
 constexpr int max_boxes_per_family = 64;
 
 PetscErrorCode parseFaces(const std::string &option, const std::string &text, int dim,
@@ -87,12 +88,10 @@ PetscErrorCode readBoxes(OptionContext ctx, BoxPrimitive::Family family) {
       PetscCall(readRealVector(ctx, (name + "_velocity").c_str(), "initial velocity of this block [m/s]", d,
                                box.velocity.data(), nullptr));
     } else {
-      int kind = box.kind;
+      int kind = box.kind - kWall;
       PetscCall(readChoice(ctx, (name + "_kind").c_str(), "particle kind (structure = force-measuring)",
-                           kind_names, &kind));
-      GISPH_INPUT_CHECK(kind != kFluid, "%s_kind fluid: a %s box holds wall or structure particles",
-                        name.c_str(), familyName(family));
-      box.kind = kind;
+                           wall_kind_names, &kind));
+      box.kind = kWall + kind;
     }
     if (family == BoxPrimitive::Family::Wall) {
       PetscInt layers = box.layers;
@@ -124,10 +123,14 @@ PetscErrorCode sceneOptionsFromOptions(MPI_Comm comm, Config *c) {
   const int d = c->dim;
   double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
   PetscBool lo_set = PETSC_FALSE, hi_set = PETSC_FALSE;
-  PetscCall(readRealVector(ctx, "-domain_lo",
-                           "lower corner of the domain x,y[,z] [m] (default: scene bounds)", d, lo, &lo_set));
-  PetscCall(readRealVector(ctx, "-domain_hi",
-                           "upper corner of the domain x,y[,z] [m] (default: scene bounds)", d, hi, &hi_set));
+  PetscCall(
+      readRealVector(ctx, "-domain_lo",
+                     "lower corner of the domain x,y[,z] [m] (default: particle bounds - dx/2 - 4 supports)",
+                     d, lo, &lo_set));
+  PetscCall(
+      readRealVector(ctx, "-domain_hi",
+                     "upper corner of the domain x,y[,z] [m] (default: particle bounds + dx/2 + 4 supports)",
+                     d, hi, &hi_set));
   GISPH_INPUT_CHECK(lo_set == hi_set, "-domain_lo and -domain_hi: give both or neither");
   c->domain_given = lo_set;
   if (c->domain_given)

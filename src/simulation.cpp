@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace granular_isph {
 
@@ -67,10 +68,12 @@ PetscErrorCode Simulation::setUp() {
   }
   PetscCall(decompose(owner_known));
   PetscCall(PetscLogStagePop());
+  PetscCall(prepare());
+  if (!restarting) PetscCall(checkOverlaps());
+  if (!restarting && config_.motion == Motion::Isph) PetscCall(initialPressure());
+  // files are touched only once the scene has passed every check
   output_ = std::make_unique<OutputWriter>(comm_, config_);
   PetscCall(output_->setUp(history, restarting ? clock_.step : -1));
-  PetscCall(prepare());
-  if (!restarting && config_.motion == Motion::Isph) PetscCall(initialPressure());
   PetscCall(logStartup());
   if (!restarting) PetscCall(observe(false));
   interval_start_wall_ = MPI_Wtime();
@@ -82,6 +85,31 @@ PetscErrorCode Simulation::decompose(PetscBool owner_known) {
   PetscFunctionBeginUser;
   if (!owner_known) PetscCall(domain_->partition(store_, fields_.position));
   PetscCall(domain_->migrate(&store_, fields_.position, fields_.id, fields_.global_row, &migration_));
+  if (migration_.lost > 0)
+    PetscCall(PetscPrintf(comm_, "warning: %lld particle(s) lie outside the domain and were removed\n",
+                          static_cast<long long>(migration_.lost)));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::checkOverlaps() const {
+  PetscFunctionBeginUser;
+  // Two particles closer than dx/4 are almost surely overlapping primitives (a block inside another,
+  // or wall layers inside a fluid block): they would double the density there.
+  double closest = std::numeric_limits<double>::max();
+  const double *x = store_.real(fields_.position);
+  for (std::size_t i = 0; i < store_.numOwned(); ++i)
+    for (auto k = neighbors_.begin(i); k < neighbors_.end(i); ++k) {
+      const int j = neighbors_.j[k];
+      double r2 = 0.0;
+      for (int a = 0; a < 3; ++a) r2 += (x[3 * i + a] - x[3 * j + a]) * (x[3 * i + a] - x[3 * j + a]);
+      closest = std::min(closest, std::sqrt(r2));
+    }
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &closest, 1, MPI_DOUBLE, MPI_MIN, comm_));
+  GISPH_INPUT_CHECK(
+      closest >= 0.25 * config_.dx,
+      "scene: two particles are %g m apart, less than dx/4 = %g m: primitives overlap (a box inside "
+      "another, or wall layers inside a fluid block); make the boxes touch without overlapping",
+      closest, 0.25 * config_.dx);
   PetscFunctionReturn(0);
 }
 

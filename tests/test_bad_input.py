@@ -55,6 +55,7 @@ def main():
          + ["-periodic", "1,0"],
          "-periodic"),
         ("non-numeric dx", replace(GOOD, "-dx", "fine"), "-dx"),
+        ("overlapping primitives", GOOD + ["-solid_box_0", "0.3,0.3,0.5,0.5"], "overlap"),
     ]
     results = []
     for name, options, must_name in cases:

@@ -114,8 +114,30 @@ TEST_P(Decomposition, OwnershipIsUniqueAndNeighboursAreCompleteAndExact) {
   std::int64_t pairs = 0;
   MPI_Allreduce(&pairs_local, &pairs, 1, MPI_INT64_T, MPI_SUM, PETSC_COMM_WORLD);
   EXPECT_GT(pairs, 0);
-  // the ghosts carry their owner's matrix row and id
+  // the ghosts carry their owner's matrix row with their id
   EXPECT_GT(st.numGhosts(), 0u);
+  {
+    std::vector<std::int64_t> mine(2 * st.numOwned());
+    for (std::size_t i = 0; i < st.numOwned(); ++i) {
+      mine[2 * i] = id[i];
+      mine[2 * i + 1] = st.integer(s.fields().global_row)[i];
+    }
+    int size;
+    MPI_Comm_size(PETSC_COMM_WORLD, &size);
+    int n = static_cast<int>(mine.size());
+    std::vector<int> counts(size), displs(size, 0);
+    MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, PETSC_COMM_WORLD);
+    for (int r = 1; r < size; ++r) displs[r] = displs[r - 1] + counts[r - 1];
+    std::vector<std::int64_t> pairs_all(displs[size - 1] + counts[size - 1]);
+    MPI_Allgatherv(mine.data(), n, MPI_INT64_T, pairs_all.data(), counts.data(), displs.data(), MPI_INT64_T,
+                   PETSC_COMM_WORLD);
+    std::map<std::int64_t, std::int64_t> row_of;
+    for (std::size_t k = 0; k < pairs_all.size(); k += 2) row_of[pairs_all[k]] = pairs_all[k + 1];
+    std::int64_t wrong = 0;
+    for (std::size_t g = st.numOwned(); g < st.numLocal(); ++g)
+      wrong += row_of.at(id[g]) != st.integer(s.fields().global_row)[g];
+    EXPECT_EQ(wrong, 0);
+  }
 }
 
 TEST_P(Decomposition, HaloGatherAndScatterAddReachEveryCopy) {

@@ -1,7 +1,7 @@
 #pragma once
 // The pair list of one step: for every owned particle i, its neighbours j (owned or ghost) with
-// 0 < |x_i - x_j| < support, in compressed rows (CSR). Built once per step from a local cell list and
-// reused by every operator; the kernel value W_ij and factor F_ij = (1/r) dW/dr are cached, so
+// j != i and |x_i - x_j| < support (1 - 1e-10), in compressed rows (CSR). Built once per step from a local
+// cell list and reused by every operator; the kernel value W_ij and factor F_ij = (1/r) dW/dr are cached, so
 // grad_i W_ij = F_ij (x_i - x_j). Rows are owned particles, columns local indices (owned + ghosts).
 #include "granular_isph/kernel.hpp"
 #include "granular_isph/particles.hpp"

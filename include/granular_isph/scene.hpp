@@ -2,7 +2,7 @@
 // The initial particle set: box primitives on the dx lattice (fluid blocks, containers of wall layers,
 // solid blocks), optionally rotated as a whole (an inclined flume), plus an imported HDF5 particle
 // file in the output layout. Each rank generates an even share; ids are unique and independent of
-// the rank count. The domain defaults to the particle bounds padded by four kernel supports.
+// the rank count. The domain defaults to the particle bounds padded by dx/2 + four kernel supports.
 #include "granular_isph/config.hpp"
 #include "granular_isph/particles.hpp"
 

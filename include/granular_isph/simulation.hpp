@@ -63,6 +63,7 @@ private:
   double chooseDt() const;
   PetscErrorCode observe(bool force_output);
   PetscErrorCode logStartup() const;
+  PetscErrorCode checkOverlaps() const;
   double maxSpeed() const;
 
   MPI_Comm comm_;
