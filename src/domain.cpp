@@ -1,5 +1,7 @@
 #include "granular_isph/domain.hpp"
 
+#include "granular_isph/record_exchange.hpp"
+
 #include <metis.h>
 
 #include <algorithm>
@@ -117,7 +119,7 @@ PetscErrorCode Domain::migrate(ParticleStore *store, int position, int id, int g
     if (!inside) ++lost;
   }
   // 2. exchange the particles that change rank
-  std::vector<int> send_counts(size_, 0), recv_counts(size_, 0);
+  std::vector<int> send_counts(size_, 0), recv_counts;
   std::int64_t leaving = 0;
   for (std::size_t i = 0; i < n; ++i)
     if (dest[i] >= 0 && dest[i] != rank_) {
@@ -133,27 +135,13 @@ PetscErrorCode Domain::migrate(ParticleStore *store, int position, int id, int g
   std::size_t received = 0;
   if (counts_global[0] > 0) {
     const std::size_t bytes = store->bytesPerParticle(kMigrate);
-    PetscCallMPI(MPI_Alltoall(send_counts.data(), 1, MPI_INT, recv_counts.data(), 1, MPI_INT, comm_));
-    std::vector<int> send_displs(size_, 0), recv_displs(size_, 0);
-    for (int r = 1; r < size_; ++r) {
-      send_displs[r] = send_displs[r - 1] + send_counts[r - 1];
-      recv_displs[r] = recv_displs[r - 1] + recv_counts[r - 1];
-    }
     std::vector<std::vector<char>> per_rank(size_);
     for (std::size_t i = 0; i < n; ++i)
       if (dest[i] >= 0 && dest[i] != rank_) store->pack(i, kMigrate, &per_rank[dest[i]]);
-    std::vector<char> send_buf;
+    std::vector<char> send_buf, recv_buf;
     for (auto &b : per_rank) send_buf.insert(send_buf.end(), b.begin(), b.end());
-    received = std::accumulate(recv_counts.begin(), recv_counts.end(), std::size_t{0});
-    PetscCheck((send_buf.size() + received * bytes) / bytes < static_cast<std::size_t>(INT32_MAX / bytes),
-               comm_, PETSC_ERR_SUP, "migration message too large for one MPI_Alltoallv");
-    std::vector<char> recv_buf(received * bytes);
-    MPI_Datatype particle;
-    PetscCallMPI(MPI_Type_contiguous(static_cast<int>(bytes), MPI_BYTE, &particle));
-    PetscCallMPI(MPI_Type_commit(&particle));
-    PetscCallMPI(MPI_Alltoallv(send_buf.data(), send_counts.data(), send_displs.data(), particle,
-                               recv_buf.data(), recv_counts.data(), recv_displs.data(), particle, comm_));
-    PetscCallMPI(MPI_Type_free(&particle));
+    PetscCall(exchangeRecords(comm_, bytes, send_counts, send_buf, &recv_counts, &recv_buf));
+    received = recv_buf.size() / bytes;
     // Arrivals go into slots n, n+1, ...; then one permutation keeps, appends and sorts.
     store->resize(n, received);
     const char *cursor = recv_buf.data();

@@ -1,7 +1,8 @@
 #include "granular_isph/halo.hpp"
 
+#include "granular_isph/record_exchange.hpp"
+
 #include <algorithm>
-#include <numeric>
 
 namespace granular_isph {
 
@@ -80,15 +81,9 @@ PetscErrorCode Halo::build(const Domain &domain, ParticleStore *store, int posit
                    [](const SendEntry &a, const SendEntry &b) { return a.rank < b.rank; });
   // 2. one message per destination: (index, image, kHalo fields) per particle
   const std::size_t bytes = 2 * sizeof(std::int64_t) + store->bytesPerParticle(kHalo);
-  std::vector<int> send_counts(size, 0), recv_counts(size, 0);
+  std::vector<int> send_counts(size, 0), recv_counts;
   for (const auto &s : sends) ++send_counts[s.rank];
-  PetscCallMPI(MPI_Alltoall(send_counts.data(), 1, MPI_INT, recv_counts.data(), 1, MPI_INT, comm_));
-  std::vector<int> send_displs(size, 0), recv_displs(size, 0);
-  for (int r = 1; r < size; ++r) {
-    send_displs[r] = send_displs[r - 1] + send_counts[r - 1];
-    recv_displs[r] = recv_displs[r - 1] + recv_counts[r - 1];
-  }
-  std::vector<char> send_buf;
+  std::vector<char> send_buf, recv_buf;
   send_buf.reserve(sends.size() * bytes);
   for (const auto &s : sends) {
     const std::int64_t header[2] = {s.index, s.image};
@@ -96,14 +91,8 @@ PetscErrorCode Halo::build(const Domain &domain, ParticleStore *store, int posit
     send_buf.insert(send_buf.end(), p, p + sizeof header);
     store->pack(static_cast<std::size_t>(s.index), kHalo, &send_buf);
   }
-  const std::size_t nghost = std::accumulate(recv_counts.begin(), recv_counts.end(), std::size_t{0});
-  std::vector<char> recv_buf(nghost * bytes);
-  MPI_Datatype particle;
-  PetscCallMPI(MPI_Type_contiguous(static_cast<int>(bytes), MPI_BYTE, &particle));
-  PetscCallMPI(MPI_Type_commit(&particle));
-  PetscCallMPI(MPI_Alltoallv(send_buf.data(), send_counts.data(), send_displs.data(), particle,
-                             recv_buf.data(), recv_counts.data(), recv_displs.data(), particle, comm_));
-  PetscCallMPI(MPI_Type_free(&particle));
+  PetscCall(exchangeRecords(comm_, bytes, send_counts, send_buf, &recv_counts, &recv_buf));
+  const std::size_t nghost = recv_buf.size() / bytes;
   // 3. append the ghosts and remember where each came from
   store->resize(n, nghost);
   shifts_.assign(3 * nghost, 0.0);

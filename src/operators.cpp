@@ -49,14 +49,6 @@ inline void pairVector(const double *x, std::size_t i, int j, double *xij) {
   for (int a = 0; a < 3; ++a) xij[a] = x[3 * i + a] - x[3 * static_cast<std::size_t>(j) + a];
 }
 
-// (L grad_i W_ij) for one pair; L null means identity.
-inline void correctedGradW(const double *L, double f, const double *xij, double *g) {
-  if (!L) {
-    for (int a = 0; a < 3; ++a) g[a] = f * xij[a];
-    return;
-  }
-  for (int a = 0; a < 3; ++a) g[a] = f * (L[3 * a] * xij[0] + L[3 * a + 1] * xij[1] + L[3 * a + 2] * xij[2]);
-}
 } // namespace
 
 void correctionMatrices(const OperatorContext &op, std::vector<double> *L, std::size_t *singular) {
@@ -92,7 +84,7 @@ void gradient(const OperatorContext &op, const double *L, const double *field, d
       const int j = p.j[k];
       double xij[3], gw[3];
       pairVector(op.position, i, j, xij);
-      correctedGradW(Li, p.f[k], xij, gw);
+      correctedKernelGradient(Li, p.f[k], xij, gw);
       const double s = op.volume[j] * (field[j] - field[i]);
       for (int a = 0; a < 3; ++a) g[a] += s * gw[a];
     }
@@ -109,7 +101,7 @@ void divergence(const OperatorContext &op, const double *L, const double *field3
       const int j = p.j[k];
       double xij[3], gw[3];
       pairVector(op.position, i, j, xij);
-      correctedGradW(Li, p.f[k], xij, gw);
+      correctedKernelGradient(Li, p.f[k], xij, gw);
       double dv = 0.0;
       for (int a = 0; a < op.dim; ++a)
         dv += (field3[3 * static_cast<std::size_t>(j) + a] - field3[3 * i + a]) * gw[a];

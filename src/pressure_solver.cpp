@@ -1,5 +1,7 @@
 #include "granular_isph/pressure_solver.hpp"
 
+#include "granular_isph/operators.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -24,9 +26,7 @@ double dot3(const double *a, const double *b) {
 
 // (L_i grad_i W_ij) for the pair k of particle i.
 void correctedGradient(const IsphContext &ctx, std::size_t i, std::int64_t k, const double *xij, double *g) {
-  const double F = ctx.pairs->f[k];
-  const double *L = ctx.L + 9 * i;
-  for (int a = 0; a < 3; ++a) g[a] = F * (L[3 * a] * xij[0] + L[3 * a + 1] * xij[1] + L[3 * a + 2] * xij[2]);
+  correctedKernelGradient(ctx.L + 9 * i, ctx.pairs->f[k], xij, g);
 }
 } // namespace
 

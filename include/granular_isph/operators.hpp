@@ -26,6 +26,15 @@ struct OperatorContext {
   double h;
 };
 
+// L_i grad_i W_ij for one pair, from the cached F_ij and x_ij (L null: the plain kernel gradient).
+inline void correctedKernelGradient(const double *L, double F, const double *xij, double *g) {
+  if (!L) {
+    for (int a = 0; a < 3; ++a) g[a] = F * xij[a];
+    return;
+  }
+  for (int a = 0; a < 3; ++a) g[a] = F * (L[3 * a] * xij[0] + L[3 * a + 1] * xij[1] + L[3 * a + 2] * xij[2]);
+}
+
 // rho_i by summation over the pair list plus the self term.
 void summationDensity(const NeighborList &pairs, const double *mass, double w0, std::size_t nowned,
                       double *density);
