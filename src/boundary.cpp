@@ -14,6 +14,21 @@ double latticeKernelSum(const Kernel &kernel, double dx) {
   return sum * std::pow(dx, kernel.dim());
 }
 
+double latticeLaplacianScale(const Kernel &kernel, double dx, double eta2) {
+  const int n = static_cast<int>(std::ceil(kernel.support() / dx)) + 1;
+  const int nz = kernel.dim() == 3 ? n : 0;
+  const double volume = std::pow(dx, kernel.dim());
+  double sum = 0.0;
+  for (int z = -nz; z <= nz; ++z)
+    for (int y = -n; y <= n; ++y)
+      for (int x = -n; x <= n; ++x) {
+        const double r2 = dx * dx * double(x * x + y * y + z * z);
+        if (r2 == 0.0) continue;
+        sum += -2.0 * volume * kernel.gradientFactor(std::sqrt(r2)) * r2 / (r2 + eta2) * r2;
+      }
+  return 2.0 * kernel.dim() / sum;
+}
+
 std::size_t detectFreeSurface(const Config &c, const NeighborList &pairs, const ParticleStore &store,
                               const CoreFields &f, double *flags) {
   const std::size_t n = store.numOwned();

@@ -20,6 +20,7 @@ Simulation::Simulation(MPI_Comm comm, Config config)
   MPI_Comm_size(comm_, &size_);
   fields_ = registerCoreFields(&store_);
   density_scale_ = latticeKernelSum(kernel_, config_.dx);
+  laplacian_scale_ = latticeLaplacianScale(kernel_, config_.dx, 1e-4 * config_.h() * config_.h());
 }
 
 PetscErrorCode Simulation::setFromOptions() {
@@ -236,6 +237,7 @@ PetscErrorCode Simulation::isphContext(IsphContext *ctx, PetscInt *nlocal) {
   ctx->kernel = &kernel_;
   ctx->volume = std::pow(config_.dx, config_.dim);
   ctx->eta2 = 1e-4 * config_.h() * config_.h();
+  ctx->laplacian_scale = laplacian_scale_;
   ctx->step = clock_.step + 1; // the step being computed
   std::vector<char> fluid(store_.numOwned());
   ctx->fluid.clear();

@@ -18,6 +18,12 @@ namespace granular_isph {
 // support is rho0 times this).
 double latticeKernelSum(const Kernel &kernel, double dx);
 
+// 2 dim / sum_j c_j |x_j|^2 over a regular lattice, c_j the Morris weight -2 V F r^2/(r^2 + eta^2):
+// the factor that makes the Morris Laplacian of |x|^2 exactly 2 dim on a full lattice. Without it the
+// Laplacian carries a bias that depends on h/dx only (-0.27 % in 2D at h/dx 1.5) and so does not
+// vanish as dx -> 0 at fixed h/dx.
+double latticeLaplacianScale(const Kernel &kernel, double dx, double eta2);
+
 // Flags owned fluid particles on the free surface (1.0) and returns the local count. Walls count as
 // neighbours, so a wall never makes a surface.
 std::size_t detectFreeSurface(const Config &config, const NeighborList &pairs, const ParticleStore &store,

@@ -21,6 +21,7 @@ struct IsphContext {
   const double *L = nullptr;      // kernel-correction matrices, 9 per owned particle
   double volume = 0.0;            // dx^dim
   double eta2 = 0.0;              // (0.01 h)^2, guards r -> 0 in the Laplacian
+  double laplacian_scale = 1.0;   // makes the Morris Laplacian exact for |x|^2 on a full lattice
   long long step = 0;
 
   // x_ij = x_i - x_j and its squared length.
@@ -35,7 +36,7 @@ struct IsphContext {
   }
   // Morris Laplacian weight c_ij >= 0: (lap f)_i = sum_j c_ij (f_j - f_i).
   double laplacianWeight(std::int64_t k, double r2) const {
-    return -2.0 * volume * pairs->f[k] * r2 / (r2 + eta2);
+    return -2.0 * laplacian_scale * volume * pairs->f[k] * r2 / (r2 + eta2);
   }
   bool isFluid(int j) const { return store->integer(f->kind)[j] == kFluid; }
 };
