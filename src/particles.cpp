@@ -111,6 +111,7 @@ CoreFields registerCoreFields(ParticleStore *store) {
   f.wall_depth = store->addReal("wall_depth", 1, kMigrate | kHalo);
   f.free_surface = store->addReal("free_surface", 1, kHalo | kOutput);
   f.velocity_star = store->addReal("velocity_star", 3, kHalo);
+  f.surface_normal = store->addReal("surface_normal", 3, kHalo);
   f.fluid_row = store->addInt("fluid_row", kHalo);
   return f;
 }

@@ -139,7 +139,7 @@ void setSurfacePressure(const IsphContext &ctx) {
   const NeighborList &p = *ctx.pairs;
   ParticleStore &s = *ctx.store;
   const double *surface = s.real(ctx.f->free_surface);
-  double *pressure = s.real(ctx.f->pressure);
+  double *pressure = s.real(ctx.f->pressure), *surface_normal = s.real(ctx.f->surface_normal);
   for (std::size_t i : ctx.fluid) {
     if (surface[i] < 0.5) continue;
     // Colour gradients over all neighbours and over the fluid ones only. Where the surface meets a
@@ -161,6 +161,7 @@ void setSurfacePressure(const IsphContext &ctx) {
     // outward normal n = -grad C / |grad C|; the particle centre lies dx/2 below the surface
     const double g_n = norm > 0 ? -dot3(c.gravity.data(), gc) / norm : 0.0;
     pressure[i] = std::max(0.0, -c.rho * g_n) * 0.5 * c.dx;
+    for (int a = 0; a < 3; ++a) surface_normal[3 * i + a] = norm > 0 ? -gc[a] / norm : 0.0;
   }
 }
 

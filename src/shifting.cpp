@@ -1,6 +1,7 @@
 #include "granular_isph/shifting.hpp"
 
 #include <cmath>
+#include <limits>
 
 namespace granular_isph {
 
@@ -12,20 +13,33 @@ void shiftParticles(const IsphContext &ctx, double dt, std::vector<double> *shif
   const double w_dx = ctx.kernel->value(c.dx), R = 0.2, V = ctx.volume, h = c.h();
   const double cap = c.shifting_max * c.dx;
   shift->assign(3 * s.numOwned(), 0.0);
+  const double *surface_normal = s.real(ctx.f->surface_normal);
   for (std::size_t i : ctx.fluid) {
-    if (surface[i] > 0.5) continue;
-    bool near_surface = false;
+    // surface particles shift along their surface; particles within a support of the surface along
+    // the surface of their nearest surface neighbour (Lind et al. 2012, section 3.3)
+    const double *n = surface[i] > 0.5 ? &surface_normal[3 * i] : nullptr;
+    double nearest = std::numeric_limits<double>::max();
     double gc[3] = {0, 0, 0};
     for (auto e = p.begin(i); e < p.end(i); ++e) {
       const int j = p.j[e];
-      if (ctx.isFluid(j) && surface[j] > 0.5) near_surface = true;
+      if (surface[i] < 0.5 && ctx.isFluid(j) && surface[j] > 0.5) {
+        double xij[3];
+        const double r2 = ctx.pair(i, j, xij);
+        if (r2 < nearest) {
+          nearest = r2;
+          n = &surface_normal[3 * static_cast<std::size_t>(j)];
+        }
+      }
       double xij[3];
       ctx.pair(i, j, xij);
       const double ratio = p.w[e] / w_dx;
       const double weight = V * (1.0 + R * ratio * ratio * ratio * ratio) * p.f[e];
       for (int a = 0; a < 3; ++a) gc[a] += weight * xij[a];
     }
-    if (near_surface) continue;
+    if (n) {
+      const double gn = gc[0] * n[0] + gc[1] * n[1] + gc[2] * n[2];
+      for (int a = 0; a < 3; ++a) gc[a] -= gn * n[a];
+    }
     const double speed =
         std::sqrt(v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2]);
     const double D = c.shifting_coefficient * h * speed * dt;

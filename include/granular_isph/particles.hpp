@@ -81,9 +81,10 @@ struct CoreFields {
   // particle's depth below the wall surface [m]. Used by the no-slip condition (Morris et al. 1997).
   int wall_normal = -1;
   int wall_depth = -1;
-  int free_surface = -1;  // 1 where the particle is on the free surface (Dirichlet p = 0), else 0
-  int velocity_star = -1; // intermediate velocity of the predictor [m/s], 3 components
-  int fluid_row = -1;     // row of a fluid particle in the viscous and pressure systems, -1 otherwise
+  int free_surface = -1;   // 1 where the particle is on the free surface (Dirichlet p = 0), else 0
+  int velocity_star = -1;  // intermediate velocity of the predictor [m/s], 3 components
+  int surface_normal = -1; // outward unit normal of free-surface particles (0 elsewhere)
+  int fluid_row = -1;      // row of a fluid particle in the viscous and pressure systems, -1 otherwise
 };
 
 // Registers the core fields on an empty store.
