@@ -1,4 +1,5 @@
-"""Hydrostatic tank (benchmarks.md 6.1), 2D: W = 1 m, H = 0.5 m, dx = 1 cm, rho 1000, g 9.81.
+"""Hydrostatic tank (benchmarks.md 6.1). 2D: W = 1 m, H = 0.5 m, dx = 1 cm, rho 1000, g 9.81; 3D:
+input/hydrostatic_3d.opts reduced to W = D = 0.2 m, H = 0.1 m (10 particles deep, 100 steps).
  - pressure on the vertical centre line within 0.5 % of rho g H of rho g (H - z) after settling;
  - force per metre on the bottom within 1 % of rho g H W, on each side wall within 2 % of rho g H^2/2
    (wall pressures of the first wall layer, taken to the wall face hydrostatically);
@@ -40,8 +41,37 @@ def check(data, label, results):
                         f"({100 * (f_side / exact - 1):+.2f} %, <= 2 %)", abs(f_side / exact - 1) <= 0.02))
 
 
+def check_3d(data, results):
+    rho, g, h, w, dx = 1000.0, 9.81, 0.1, 0.2, 0.01
+    kind, x, p, v = data["kind"], data["position"], data["pressure"], data["velocity"]
+    fluid = kind == 0
+    speed = np.linalg.norm(v[fluid], axis=1).max()
+    limit = 1e-4 * np.sqrt(g * h)
+    results.append((f"3D: max speed {speed:.2e} <= 1e-4 sqrt(gH) = {limit:.2e} m/s", speed <= limit))
+    line = fluid & (np.abs(x[:, 0] - 0.5 * w) < 0.51 * dx) & (np.abs(x[:, 1] - 0.5 * w) < 0.51 * dx)
+    err = np.max(np.abs(p[line] - rho * g * (h - x[line, 2]))) / (rho * g * h)
+    results.append((f"3D: centre-line pressure within {100 * err:.3f} % of rho g H (<= 0.5 %)", err <= 0.005))
+    wall = kind == 1
+    inside = (x[:, 0] > 0) & (x[:, 0] < w) & (x[:, 1] > 0) & (x[:, 1] < w)
+    bottom = wall & inside & (x[:, 2] < 0) & (x[:, 2] > -dx)
+    f_bottom = np.sum(p[bottom] - rho * g * 0.5 * dx) * dx * dx
+    exact = rho * g * h * w * w
+    results.append((f"3D: bottom force {f_bottom:.3f} N vs {exact:.3f} ({100 * (f_bottom / exact - 1):+.2f} %, <= 1 %)",
+                    abs(f_bottom / exact - 1) <= 0.01))
+    side = wall & (x[:, 0] < 0) & (x[:, 0] > -dx) & (x[:, 1] > 0) & (x[:, 1] < w) & (x[:, 2] > 0)
+    f_side = np.sum(np.clip(p[side], 0, None)) * dx * dx
+    exact = rho * g * h**2 * w / 2
+    results.append((f"3D: side wall force {f_side:.3f} N vs {exact:.3f} ({100 * (f_side / exact - 1):+.2f} %, <= 2 %)",
+                    abs(f_side / exact - 1) <= 0.02))
+
+
 def main():
     results = []
+    out3 = lib.scratch("hydrostatic3d")
+    lib.run(["-options_file", os.path.join(lib.INPUT_DIR, "hydrostatic_3d.opts"), "-domain_hi", "0.23,0.23,0.2",
+             "-wall_box_0", "0,0,0,0.2,0.2,0.15", "-fluid_box_0", "0,0,0,0.2,0.2,0.1", "-output_dir", out3,
+             "-log_interval", "500"], ranks=2, timeout=900)
+    check_3d(lib.read_step(out3), results)
     out = lib.scratch("hydrostatic2d")
     lib.run(["-options_file", CASE, "-t_end", "20", "-output_interval", "2", "-output_dir", out,
              "-log_interval", "500"], ranks=2, timeout=900)
