@@ -1,0 +1,103 @@
+// The matrices of the ISPH step on 1 and 2 ranks: the viscous matrix of eq. (8) is a symmetric
+// M-matrix (positive diagonal, non-positive off-diagonal entries, strictly diagonally dominant), and
+// the PPE matrix without a free surface is symmetric with zero row sums (the constant is its null
+// space). Assembly needs no malloc (exact preallocation; MAT_NEW_NONZERO_ALLOCATION_ERR is set).
+#include "granular_isph/pressure_solver.hpp"
+#include "granular_isph/simulation.hpp"
+#include "granular_isph/viscous_solver.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <unistd.h>
+
+using namespace granular_isph;
+
+namespace {
+Config channel(int dim) {
+  Config c;
+  c.dim = dim;
+  c.dx = dim == 2 ? 0.01 : 0.02;
+  c.nu = 0.1;
+  c.gravity = {1.0, 0.0, 0.0};
+  c.domain_given = true;
+  c.domain_lo = {0, -3 * c.dx, 0};
+  c.domain_hi = {0.3, 0.2 + 3 * c.dx, dim == 3 ? 0.2 : 0};
+  c.periodic = {true, false, dim == 3};
+  BoxPrimitive fluid;
+  fluid.lo = {0, 0, 0};
+  fluid.hi = {0.3, 0.2, dim == 3 ? 0.2 : 0};
+  c.boxes.push_back(fluid);
+  BoxPrimitive walls = fluid;
+  walls.family = BoxPrimitive::Family::Wall;
+  walls.kind = kWall;
+  walls.faces = {false, false, true, true, false, false};
+  c.boxes.push_back(walls);
+  c.free_surface_method = FreeSurfaceMethod::None;
+  c.output_dir = "/tmp/granular_isph_test_matrices_" + std::to_string(getppid());
+  c.output_interval = 1e9;
+  c.dt = 0.01; // nu dt / dx^2 = 10 in 2D
+  return c;
+}
+
+class IsphMatrices : public ::testing::TestWithParam<int> {};
+} // namespace
+
+TEST_P(IsphMatrices, ViscousMatrixIsASymmetricMMatrixAndPpeHasConstantNullSpace) {
+  Simulation s(PETSC_COMM_WORLD, channel(GetParam()));
+  ASSERT_EQ(s.setUp(), 0);
+  ASSERT_EQ(s.step(), 0);
+  for (Mat A : {s.viscousSolver().matrix(), s.pressureSolver().matrix()}) {
+    ASSERT_NE(A, nullptr);
+    PetscBool symmetric = PETSC_FALSE;
+    ASSERT_EQ(MatIsSymmetric(A, 1e-12, &symmetric), 0);
+    EXPECT_TRUE(symmetric);
+    MatInfo info;
+    ASSERT_EQ(MatGetInfo(A, MAT_GLOBAL_SUM, &info), 0);
+    EXPECT_EQ(info.mallocs, 0.0) << "assembly needed mallocs";
+  }
+  // row by row: signs and dominance
+  Mat visc = s.viscousSolver().matrix(), ppe = s.pressureSolver().matrix();
+  PetscInt rstart, rend;
+  ASSERT_EQ(MatGetOwnershipRange(visc, &rstart, &rend), 0);
+  double worst_margin = 1e300, worst_ppe_sum = 0.0;
+  int bad_sign = 0;
+  for (PetscInt r = rstart; r < rend; ++r) {
+    PetscInt n;
+    const PetscInt *cols;
+    const PetscScalar *vals;
+    ASSERT_EQ(MatGetRow(visc, r, &n, &cols, &vals), 0);
+    double diag = 0, off = 0;
+    for (PetscInt k = 0; k < n; ++k) {
+      if (cols[k] == r) {
+        diag = vals[k];
+      } else {
+        off += std::fabs(vals[k]);
+        bad_sign += vals[k] > 0;
+      }
+    }
+    bad_sign += diag <= 0;
+    worst_margin = std::min(worst_margin, (diag - off) / diag);
+    ASSERT_EQ(MatRestoreRow(visc, r, &n, &cols, &vals), 0);
+    ASSERT_EQ(MatGetRow(ppe, r, &n, &cols, &vals), 0);
+    double sum = 0, scale = 0;
+    for (PetscInt k = 0; k < n; ++k) {
+      sum += vals[k];
+      scale += std::fabs(vals[k]);
+    }
+    worst_ppe_sum = std::max(worst_ppe_sum, std::fabs(sum) / scale);
+    ASSERT_EQ(MatRestoreRow(ppe, r, &n, &cols, &vals), 0);
+  }
+  EXPECT_EQ(bad_sign, 0);
+  EXPECT_GT(worst_margin, 0.0) << "not strictly diagonally dominant";
+  EXPECT_LT(worst_ppe_sum, 1e-12);
+  int rank;
+  MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
+  if (rank == 0)
+    std::printf(
+        "measured: %dD viscous matrix: smallest relative dominance margin (diag - sum|off|)/diag = %.3e; "
+        "PPE largest relative row sum %.1e\n",
+        GetParam(), worst_margin, worst_ppe_sum);
+}
+
+INSTANTIATE_TEST_SUITE_P(Dimensions, IsphMatrices, ::testing::Values(2, 3));
