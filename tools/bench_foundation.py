@@ -24,6 +24,7 @@ Writes docs/bench/foundation.csv (medians), docs/bench/foundation_runs.csv (ever
 docs/bench/foundation_ratio.csv (2-rank / 1-rank ratios) and docs/bench/foundation.png.
 """
 
+from gisph_env import mpi_env
 import argparse
 import csv
 import hashlib
@@ -49,16 +50,6 @@ MEDIAN_COLUMNS = ["neighbours_s_per_particle_step", "halo_s_per_particle_step",
                   "state_gather_wait_s_per_step"]
 
 
-def mpi_env():
-    """The environment of tools/mpi_env.sh (sourced in a shell, so the two cannot drift apart)."""
-    out = subprocess.run(["bash", "-c", f"source '{ROOT}/tools/mpi_env.sh' && env -0"], check=True,
-                         capture_output=True).stdout
-    env = dict(os.environ)
-    for item in out.split(b"\0"):
-        if b"=" in item:
-            k, v = item.split(b"=", 1)
-            env[k.decode()] = v.decode()
-    return env
 
 
 def machine_info():

@@ -22,6 +22,7 @@ shows an array option that has no entry, or an entry whose option -help no longe
 table cannot drift silently from the code.
 """
 
+from gisph_env import mpi_env
 import argparse
 import os
 import re
@@ -101,16 +102,6 @@ VALUE_LINE = re.compile(r"^  (-[A-Za-z0-9_]+) <([^>]*)>: (.*)$")
 UNIT = re.compile(r"\s*\[(?!,)([^\]]*)\]")
 
 
-def mpi_env():
-    """The environment of tools/mpi_env.sh (Open MPI as root, one thread per rank)."""
-    out = subprocess.run(["bash", "-c", f"source '{ROOT}/tools/mpi_env.sh' && env -0"], check=True,
-                         capture_output=True).stdout
-    env = dict(os.environ)
-    for item in out.split(b"\0"):
-        if b"=" in item:
-            key, value = item.split(b"=", 1)
-            env[key.decode()] = value.decode()
-    return env
 
 
 def run_help(binary):

@@ -28,8 +28,9 @@ import poiseuille_check as pc
 
 ROOT = os.path.dirname(HERE)
 CASE = os.path.join(ROOT, "input", "poiseuille_2d_newtonian.opts")
-ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMP_NUM_THREADS="1",
-           OMPI_MCA_btl="self,vader", OMPI_MCA_rmaps_base_oversubscribe="1")
+from gisph_env import mpi_env
+
+ENV = mpi_env()
 L, NU = 0.13, 0.1
 TAU1 = L**2 / (np.pi**2 * NU)
 
