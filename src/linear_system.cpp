@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <string>
 
 namespace granular_isph {
 
@@ -62,8 +63,36 @@ LinearSolver::~LinearSolver() {
   if (ksp_) KSPDestroy(&ksp_);
 }
 
+namespace {
+// BoomerAMG settings for SPH matrices (about 30-80 entries a row in 3D): HMIS coarsening, ext+i
+// interpolation truncated to 4 entries and one level of aggressive coarsening. On a 53k-particle 3D
+// tank they cut the step from 1.17 to 0.74 s, mostly AMG set-up (docs/performance.md). They are
+// defaults only: given on the command line, the user's values win; with another PC they are not set.
+PetscErrorCode setBoomerAmgDefaults(const std::string &prefix) {
+  PetscFunctionBeginUser;
+  char value[64] = "";
+  PetscBool set = PETSC_FALSE;
+  PetscCall(PetscOptionsGetString(nullptr, prefix.c_str(), "-pc_type", value, sizeof value, &set));
+  if (set && std::string(value) != PCHYPRE) PetscFunctionReturn(0);
+  PetscCall(PetscOptionsGetString(nullptr, prefix.c_str(), "-pc_hypre_type", value, sizeof value, &set));
+  if (set && std::string(value) != "boomeramg") PetscFunctionReturn(0);
+  const char *const defaults[][2] = {{"pc_hypre_boomeramg_coarsen_type", "HMIS"},
+                                     {"pc_hypre_boomeramg_interp_type", "ext+i"},
+                                     {"pc_hypre_boomeramg_P_max", "4"},
+                                     {"pc_hypre_boomeramg_agg_nl", "1"}};
+  for (const auto &d : defaults) {
+    const std::string name = "-" + prefix + d[0];
+    PetscBool given = PETSC_FALSE;
+    PetscCall(PetscOptionsHasName(nullptr, nullptr, name.c_str(), &given));
+    if (!given) PetscCall(PetscOptionsSetValue(nullptr, name.c_str(), d[1]));
+  }
+  PetscFunctionReturn(0);
+}
+} // namespace
+
 PetscErrorCode LinearSolver::setUp(MPI_Comm comm, const std::string &prefix, KSPType type, PetscReal rtol) {
   PetscFunctionBeginUser;
+  PetscCall(setBoomerAmgDefaults(prefix));
   PetscCall(KSPCreate(comm, &ksp_));
   PetscCall(KSPSetOptionsPrefix(ksp_, prefix.c_str()));
   PetscCall(KSPSetType(ksp_, type));
