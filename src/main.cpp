@@ -38,9 +38,9 @@ PetscErrorCode runMain(const std::string &case_file) {
   PetscCall(configFromOptions(PETSC_COMM_WORLD, &config));
   PetscBool help_requested = PETSC_FALSE;
   PetscCall(PetscOptionsHasName(nullptr, nullptr, "-help", &help_requested));
-  if (help_requested) PetscFunctionReturn(0);
   Simulation simulation(PETSC_COMM_WORLD, config);
-  PetscCall(simulation.setFromOptions());
+  PetscCall(simulation.setFromOptions()); // with -help: lists the -visc_ and -ppe_ solver options
+  if (help_requested) PetscFunctionReturn(0);
   PetscCall(checkUnusedOptions(config));
   // 2. scene, decomposition, initial output
   PetscCall(simulation.setUp());
