@@ -16,6 +16,7 @@ PetscErrorCode PressureSolver::setUp(MPI_Comm comm, PpeLaplacian laplacian) {
   comm_ = comm;
   // the consistent Laplacian is not symmetric near a free surface: GMRES; the Morris one is: CG
   PetscCall(solver_.setUp(comm, "ppe_", laplacian == PpeLaplacian::Consistent ? KSPGMRES : KSPCG, 1e-10));
+  PetscCall(PetscOptionsHasName(nullptr, "ppe_", "-ksp_type", &user_ksp_type_));
   PetscFunctionReturn(0);
 }
 
@@ -102,6 +103,10 @@ PetscErrorCode PressureSolver::solve(const IsphContext &ctx, double dt, PetscInt
   assemblePressureRows(ctx, dt, consistent, &rows, &rhs);
   if (A_) PetscCall(MatDestroy(&A_));
   PetscCall(assembleMatrix(comm_, rows, &A_));
+  // Without a free surface the matrix is symmetric and singular: CG handles the consistent singular
+  // system, while GMRES broke down there (Poiseuille, nu 1e-2, dt 1e-2); the user's -ppe_ksp_type wins.
+  if (!user_ksp_type_ && ctx.config->ppe_laplacian == PpeLaplacian::Consistent)
+    PetscCall(KSPSetType(solver_.ksp(), surface_total == 0 ? KSPCG : KSPGMRES));
   PetscCall(solver_.setOperator(A_, surface_total == 0));
   Vec b, x, reference;
   PetscCall(MatCreateVecs(A_, &x, &b));

@@ -48,6 +48,7 @@ private:
   MPI_Comm comm_ = MPI_COMM_NULL;
   LinearSolver solver_;
   Mat A_ = nullptr;
+  PetscBool user_ksp_type_ = PETSC_FALSE;
 };
 
 // Assembles the V_i-scaled PPE rows and their right-hand sides.
