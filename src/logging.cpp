@@ -30,12 +30,15 @@ std::string formatDuration(double seconds) {
 
 std::string formatProgress(const ProgressLine &p) {
   const double remaining_steps = p.dt > 0 ? std::max(0.0, (p.t_end - p.time) / p.dt) : 0.0;
-  char buf[256];
-  std::snprintf(
+  char buf[384];
+  const int n = std::snprintf(
       buf, sizeof buf,
       "step %7lld  t %.4e s  dt %.3e s  N %lld  imbalance %.3f  %.3e s/step  max|v| %.3e m/s  ETA %s",
       static_cast<long long>(p.step), p.time, p.dt, static_cast<long long>(p.particles), p.imbalance,
       p.seconds_per_step, p.max_speed, formatDuration(remaining_steps * p.seconds_per_step).c_str());
+  if (p.visc_its >= 0 && n > 0 && n < static_cast<int>(sizeof buf))
+    std::snprintf(buf + n, sizeof buf - n, "  visc %ld its res %.1e  ppe %ld its res %.1e", p.visc_its,
+                  p.visc_residual, p.ppe_its, p.ppe_residual);
   return buf;
 }
 

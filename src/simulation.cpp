@@ -431,6 +431,12 @@ PetscErrorCode Simulation::observe(bool force_output) {
     interval_start_step_ = clock_.step;
     ProgressLine p{clock_.step,      clock_.time,          clock_.dt, config_.t_end,
                    migration_.total, migration_.imbalance, per_step,  max_speed_};
+    if (config_.motion == Motion::Isph) {
+      p.visc_its = static_cast<long>(visc_report_.iterations);
+      p.ppe_its = static_cast<long>(ppe_report_.iterations);
+      p.visc_residual = visc_report_.residual;
+      p.ppe_residual = ppe_report_.residual;
+    }
     PetscCall(PetscPrintf(comm_, "%s\n", formatProgress(p).c_str()));
   }
   PetscCall(PetscLogStagePop());

@@ -21,6 +21,9 @@ struct ProgressLine {
   double imbalance;
   double seconds_per_step;
   double max_speed;
+  // last step's solves (ISPH only; iterations < 0: no solve)
+  long visc_its = -1, ppe_its = -1;
+  double visc_residual = 0.0, ppe_residual = 0.0;
 };
 std::string formatProgress(const ProgressLine &p);
 std::string formatDuration(double seconds);
