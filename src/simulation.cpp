@@ -285,6 +285,37 @@ PetscErrorCode Simulation::pressureSolve(const IsphContext &ctx, double dt, Pets
   PetscFunctionReturn(0);
 }
 
+PetscErrorCode Simulation::checkExplicitGrowth(const IsphContext &ctx, double dt) const {
+  PetscFunctionBeginUser;
+  // the explicit scheme is unstable above about 0.125 h^2 / nu: detect the blow-up in its first steps
+  double speeds[2] = {0.0, 0.0};
+  const double *v = store_.real(fields_.velocity), *vs = store_.real(fields_.velocity_star);
+  for (std::size_t i : ctx.fluid) {
+    double a = 0, b = 0;
+    for (int d = 0; d < 3; ++d) {
+      a += v[3 * i + d] * v[3 * i + d];
+      b += vs[3 * i + d] * vs[3 * i + d];
+    }
+    speeds[0] = std::max(speeds[0], std::sqrt(a));
+    speeds[1] = std::isfinite(b) ? std::max(speeds[1], std::sqrt(b)) : INFINITY;
+  }
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, speeds, 2, MPI_DOUBLE, MPI_MAX, comm_));
+  const double g =
+      std::sqrt(config_.gravity[0] * config_.gravity[0] + config_.gravity[1] * config_.gravity[1] +
+                config_.gravity[2] * config_.gravity[2]);
+  const double reference = speeds[0] + g * dt + 1e-300;
+  PetscCheck(
+      std::isfinite(speeds[1]) && speeds[1] <= config_.explicit_growth_limit * reference, comm_,
+      PETSC_ERR_NOT_CONVERGED,
+      "step %lld: the explicit viscous step is unstable: the maximum speed grew from %g to %g m/s in one "
+      "step "
+      "(more than -explicit_growth_limit %g); nu dt/dx^2 = %g, while explicit viscosity needs dt <= about "
+      "0.125 h^2/nu = %g s. Use -viscosity_scheme implicit or a smaller -dt",
+      ctx.step, speeds[0], speeds[1], config_.explicit_growth_limit,
+      config_.nu * dt / (config_.dx * config_.dx), 0.125 * config_.h() * config_.h() / config_.nu);
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode Simulation::isphStep(double dt) {
   PetscFunctionBeginUser;
   IsphContext ctx;
@@ -292,33 +323,7 @@ PetscErrorCode Simulation::isphStep(double dt) {
   PetscCall(isphContext(&ctx, &nlocal));
   // 1a. viscous predictor
   PetscCall(visc_.predict(ctx, dt, nlocal, &visc_report_));
-  if (config_.viscosity_scheme == ViscosityScheme::Explicit) {
-    double speeds[2] = {0.0, 0.0};
-    const double *v = store_.real(fields_.velocity), *vs = store_.real(fields_.velocity_star);
-    for (std::size_t i : ctx.fluid) {
-      double a = 0, b = 0;
-      for (int d = 0; d < 3; ++d) {
-        a += v[3 * i + d] * v[3 * i + d];
-        b += vs[3 * i + d] * vs[3 * i + d];
-      }
-      speeds[0] = std::max(speeds[0], std::sqrt(a));
-      speeds[1] = std::isfinite(b) ? std::max(speeds[1], std::sqrt(b)) : INFINITY;
-    }
-    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, speeds, 2, MPI_DOUBLE, MPI_MAX, comm_));
-    const double g =
-        std::sqrt(config_.gravity[0] * config_.gravity[0] + config_.gravity[1] * config_.gravity[1] +
-                  config_.gravity[2] * config_.gravity[2]);
-    const double reference = speeds[0] + g * dt + 1e-300;
-    PetscCheck(
-        std::isfinite(speeds[1]) && speeds[1] <= config_.explicit_growth_limit * reference, comm_,
-        PETSC_ERR_NOT_CONVERGED,
-        "step %lld: the explicit viscous step is unstable: the maximum speed grew from %g to %g m/s in one "
-        "step "
-        "(more than -explicit_growth_limit %g); nu dt/dx^2 = %g, while explicit viscosity needs dt <= about "
-        "0.125 h^2/nu = %g s. Use -viscosity_scheme implicit or a smaller -dt",
-        static_cast<long long>(clock_.step), speeds[0], speeds[1], config_.explicit_growth_limit,
-        config_.nu * dt / (config_.dx * config_.dx), 0.125 * config_.h() * config_.h() / config_.nu);
-  }
+  if (config_.viscosity_scheme == ViscosityScheme::Explicit) PetscCall(checkExplicitGrowth(ctx, dt));
   // 1b. pressure Poisson equation for p^{n+1} from v^ = v* + dt grad p^n / rho0, and projection
   removeOldPressureGradient(ctx, dt);
   PetscCall(pressureSolve(ctx, dt, nlocal));

@@ -58,6 +58,7 @@ private:
   PetscErrorCode prepare();
   PetscErrorCode move();
   PetscErrorCode isphStep(double dt);
+  PetscErrorCode checkExplicitGrowth(const IsphContext &ctx, double dt) const;
   PetscErrorCode initialPressure();
   PetscErrorCode pressureSolve(const IsphContext &ctx, double dt, PetscInt nlocal);
   double chooseDt() const;
