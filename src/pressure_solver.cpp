@@ -170,8 +170,7 @@ void setSurfacePressure(const IsphContext &ctx) {
   }
 }
 
-void pressureGradient(const IsphContext &ctx, std::size_t i, const double *field, bool hydrostatic_walls,
-                      double *grad) {
+void pressureGradient(const IsphContext &ctx, std::size_t i, const double *field, double *grad) {
   const Config &c = *ctx.config;
   const NeighborList &p = *ctx.pairs;
   grad[0] = grad[1] = grad[2] = 0.0;
@@ -180,11 +179,7 @@ void pressureGradient(const IsphContext &ctx, std::size_t i, const double *field
     double xij[3], g[3];
     ctx.pair(i, j, xij);
     correctedGradient(ctx, i, e, xij, g);
-    double dp = 0.0;
-    if (ctx.isFluid(j))
-      dp = field[j] - field[i];
-    else if (hydrostatic_walls)
-      dp = -c.rho * dot3(c.gravity.data(), xij);
+    const double dp = ctx.isFluid(j) ? field[j] - field[i] : -c.rho * dot3(c.gravity.data(), xij);
     for (int a = 0; a < 3; ++a) grad[a] += ctx.volume * dp * g[a];
   }
   for (int a = c.dim; a < 3; ++a) grad[a] = 0.0;
@@ -194,10 +189,8 @@ void removeOldPressureGradient(const IsphContext &ctx, double dt) {
   const Config &c = *ctx.config;
   ParticleStore &s = *ctx.store;
   double *vs = s.real(ctx.f->velocity_star);
-  const double *pressure = s.real(ctx.f->pressure), *v = s.real(ctx.f->velocity);
-  std::vector<double> grad(3 * ctx.fluid.size());
-  for (std::size_t k = 0; k < ctx.fluid.size(); ++k)
-    pressureGradient(ctx, ctx.fluid[k], pressure, true, &grad[3 * k]);
+  const double *v = s.real(ctx.f->velocity);
+  const std::vector<double> &grad = ctx.old_pressure_gradient;
   for (std::size_t k = 0; k < ctx.fluid.size(); ++k)
     for (int a = 0; a < c.dim; ++a) vs[3 * ctx.fluid[k] + a] += dt / c.rho * grad[3 * k + a];
   // walls: v_wall + dt g, what their hydrostatic pressure projects back onto v_wall
@@ -207,6 +200,13 @@ void removeOldPressureGradient(const IsphContext &ctx, double dt) {
       for (int a = 0; a < c.dim; ++a) vs[3 * i + a] = v[3 * i + a] + dt * c.gravity[a];
 }
 
+void oldPressureGradient(IsphContext *ctx) {
+  const double *pressure = ctx->store->real(ctx->f->pressure);
+  ctx->old_pressure_gradient.assign(3 * ctx->fluid.size(), 0.0);
+  for (std::size_t k = 0; k < ctx->fluid.size(); ++k)
+    pressureGradient(*ctx, ctx->fluid[k], pressure, &ctx->old_pressure_gradient[3 * k]);
+}
+
 void correctVelocity(const IsphContext &ctx, double dt) {
   const Config &c = *ctx.config;
   ParticleStore &s = *ctx.store;
@@ -214,7 +214,7 @@ void correctVelocity(const IsphContext &ctx, double dt) {
   double *v = s.real(ctx.f->velocity);
   for (std::size_t i : ctx.fluid) {
     double grad[3];
-    pressureGradient(ctx, i, pressure, true, grad);
+    pressureGradient(ctx, i, pressure, grad);
     for (int a = 0; a < 3; ++a) v[3 * i + a] = a < c.dim ? vs[3 * i + a] - dt / c.rho * grad[a] : 0.0;
   }
 }

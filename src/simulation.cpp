@@ -321,6 +321,7 @@ PetscErrorCode Simulation::isphStep(double dt) {
   IsphContext ctx;
   PetscInt nlocal = 0;
   PetscCall(isphContext(&ctx, &nlocal));
+  oldPressureGradient(&ctx);
   // 1a. viscous predictor
   PetscCall(visc_.predict(ctx, dt, nlocal, &visc_report_));
   if (config_.viscosity_scheme == ViscosityScheme::Explicit) PetscCall(checkExplicitGrowth(ctx, dt));

@@ -2,7 +2,6 @@
 
 #include "granular_isph/boundary.hpp"
 #include "granular_isph/errors.hpp"
-#include "granular_isph/pressure_solver.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -50,8 +49,7 @@ void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std
     }
     rows->add(static_cast<PetscInt>(row[i]), V * diag);
     rows->endRow();
-    double grad_p[3];
-    pressureGradient(ctx, i, s.real(ctx.f->pressure), true, grad_p);
+    const double *grad_p = &ctx.old_pressure_gradient[3 * k];
     for (int d = 0; d < 3; ++d)
       (*rhs)[3 * k + d] =
           d < c.dim ? V * (v[3 * i + d] + dt * (c.gravity[d] - grad_p[d] / c.rho) + wall_rhs[d]) : 0.0;
@@ -67,10 +65,10 @@ PetscErrorCode ViscousSolver::predictExplicit(const IsphContext &ctx, double dt)
   const double *normal = s.real(ctx.f->wall_normal), *depth = s.real(ctx.f->wall_depth);
   double *vs = s.real(ctx.f->velocity_star);
   const bool no_slip = c.wall_slip == WallSlip::NoSlip;
-  for (std::size_t i : ctx.fluid) {
+  for (std::size_t k = 0; k < ctx.fluid.size(); ++k) {
+    const std::size_t i = ctx.fluid[k];
     double acc[3];
-    pressureGradient(ctx, i, s.real(ctx.f->pressure), true, acc);
-    for (int d = 0; d < 3; ++d) acc[d] = c.gravity[d] - acc[d] / c.rho;
+    for (int d = 0; d < 3; ++d) acc[d] = c.gravity[d] - ctx.old_pressure_gradient[3 * k + d] / c.rho;
     for (auto e = p.begin(i); e < p.end(i); ++e) {
       const int j = p.j[e];
       double xij[3];

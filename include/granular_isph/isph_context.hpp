@@ -19,9 +19,12 @@ struct IsphContext {
   const Kernel *kernel = nullptr;
   std::vector<std::size_t> fluid; // owned fluid particles in row order
   const double *L = nullptr;      // kernel-correction matrices, 9 per owned particle
-  double volume = 0.0;            // dx^dim
-  double eta2 = 0.0;              // (0.01 h)^2, guards r -> 0 in the Laplacian
-  double laplacian_scale = 1.0;   // makes the Morris Laplacian exact for |x|^2 on a full lattice
+  // grad p^n of the fluid particles in row order (3 each): computed once per step, used by the
+  // predictor and removed again before the PPE
+  std::vector<double> old_pressure_gradient;
+  double volume = 0.0;          // dx^dim
+  double eta2 = 0.0;            // (0.01 h)^2, guards r -> 0 in the Laplacian
+  double laplacian_scale = 1.0; // makes the Morris Laplacian exact for |x|^2 on a full lattice
   long long step = 0;
 
   // x_ij = x_i - x_j and its squared length.

@@ -58,12 +58,14 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
 // Dirichlet values of the owned free-surface particles (before the solve; gather them to the ghosts).
 void setSurfacePressure(const IsphContext &ctx);
 
-// Corrected gradient of a fluid field at owned particle i; wall pairs carry the hydrostatic
-// difference rho0 g . (x_w - x_i) when `hydrostatic_walls`, else none.
-void pressureGradient(const IsphContext &ctx, std::size_t i, const double *field, bool hydrostatic_walls,
-                      double *grad);
+// Corrected gradient of a pressure field at owned particle i; wall pairs carry the hydrostatic
+// difference rho0 g . (x_w - x_i).
+void pressureGradient(const IsphContext &ctx, std::size_t i, const double *field, double *grad);
 
-// v^ = v* + dt/rho0 grad p^n (fluid; p^n gathered to the ghosts) and v^ = v_wall + dt g (walls).
+// ctx->old_pressure_gradient = grad p^n of the fluid particles (pressure gathered to the ghosts).
+void oldPressureGradient(IsphContext *ctx);
+
+// v^ = v* + dt/rho0 grad p^n (fluid; ctx.old_pressure_gradient) and v^ = v_wall + dt g (walls).
 void removeOldPressureGradient(const IsphContext &ctx, double dt);
 
 // v^{n+1} = v^ - dt/rho0 grad p^{n+1} for the owned fluid particles (pressure gathered to the ghosts).
