@@ -1,6 +1,7 @@
 """Helpers for the tests that run the granular_isph executable (paths come from ctest's environment)."""
 import os
 import subprocess
+import sys
 import tempfile
 import xml.etree.ElementTree as ET
 
@@ -10,8 +11,10 @@ import numpy as np
 BINARY = os.environ.get("GRANULAR_ISPH", os.path.join(os.path.dirname(__file__), "..", "build", "granular_isph"))
 MPIEXEC = os.environ.get("MPIEXEC", "mpirun")
 INPUT_DIR = os.environ.get("INPUT_DIR", os.path.join(os.path.dirname(__file__), "..", "input"))
-ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMP_NUM_THREADS="1",
-           OMPI_MCA_btl="self,vader", OMPI_MCA_rmaps_base_oversubscribe="1")
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tools"))
+from gisph_env import mpi_env  # noqa: E402  (the environment of tools/mpi_env.sh)
+
+ENV = mpi_env()
 
 
 def run(options, ranks=1, check=True, timeout=600):
