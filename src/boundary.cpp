@@ -43,9 +43,29 @@ double latticeLaplacianScale(const Kernel &kernel, double dx, double eta2) {
   return 2.0 * kernel.dim() / sum;
 }
 
+namespace {
+// neighbours of a particle in a full lattice support (walls and fluid alike)
+std::int64_t latticeNeighbourCount(const Config &c) {
+  const int n = static_cast<int>(std::ceil(c.support() / c.dx));
+  const int nz = c.dim == 3 ? n : 0;
+  std::int64_t count = 0;
+  for (int z = -nz; z <= nz; ++z)
+    for (int y = -n; y <= n; ++y)
+      for (int x = -n; x <= n; ++x) {
+        const double r = c.dx * std::sqrt(double(x * x + y * y + z * z));
+        count += r > 0 && r < c.support();
+      }
+  return count;
+}
+} // namespace
+
 std::size_t detectFreeSurface(const Config &c, const NeighborList &pairs, const ParticleStore &store,
                               const CoreFields &f, double *flags) {
   const std::size_t n = store.numOwned();
+  // Fewer than half the neighbours of a full support: a particle in the spray, whatever its density
+  // says. Two almost coincident sprayed particles (0.03 dx apart, 3 neighbours each) had 0.91 rho0,
+  // became PPE unknowns and formed a singular 2 x 2 block (the 45 deg flume, step 2680, docs/theory.md 9.4).
+  const std::int64_t sparse = latticeNeighbourCount(c) / 2;
   const std::int64_t *kind = store.integer(f.kind);
   const double *rho = store.real(f.density);
   const double *x = store.real(f.position);
@@ -54,10 +74,10 @@ std::size_t detectFreeSurface(const Config &c, const NeighborList &pairs, const 
   for (std::size_t i = 0; i < n; ++i) {
     flags[i] = 0.0;
     if (kind[i] != kFluid || c.free_surface_method == FreeSurfaceMethod::None) continue;
-    bool surface = false;
-    if (c.free_surface_method == FreeSurfaceMethod::Density) {
+    bool surface = pairs.end(i) - pairs.begin(i) < sparse;
+    if (!surface && c.free_surface_method == FreeSurfaceMethod::Density) {
       surface = rho[i] < c.free_surface_threshold * c.rho;
-    } else {
+    } else if (!surface) {
       double div_r = 0.0;
       for (auto k = pairs.begin(i); k < pairs.end(i); ++k) {
         const int j = pairs.j[k];

@@ -200,6 +200,14 @@ PetscErrorCode readTime(MPI_Comm comm, Config *c) {
       ctx, "-cfl",
       "CFL number on velocity, dt = min(-dt, cfl h / max speed, sqrt(dx / |g|)); 0 = fixed dt [-]", &c->cfl));
   GISPH_INPUT_CHECK(c->cfl >= 0 && c->cfl <= 1, "-cfl %g: must be in [0, 1]", c->cfl);
+  PetscCall(
+      readInt(ctx, "-dt_retries",
+              "a step whose viscous or pressure solve fails is redone from its start with half the dt, "
+              "up to this many times (dt/2, dt/4, ...); the next step takes the normal dt again; 0 = stop "
+              "at the first failure [-]",
+              &c->dt_retries));
+  GISPH_INPUT_CHECK(c->dt_retries >= 0 && c->dt_retries <= 10, "-dt_retries %d: must be in [0, 10]",
+                    static_cast<int>(c->dt_retries));
   PetscCall(readInt(ctx, "-max_steps", "stop after this step number; -1 = no limit [-]", &c->max_steps));
   GISPH_INPUT_CHECK(c->max_steps >= -1, "-max_steps %d: must be >= -1", static_cast<int>(c->max_steps));
   PetscOptionsEnd();

@@ -8,7 +8,7 @@ std::string last_input_error;
 
 PetscErrorCode inputAwareHandler(MPI_Comm comm, int line, const char *fun, const char *file, PetscErrorCode n,
                                  PetscErrorType p, const char *mess, void *ctx) {
-  if (n == PETSC_ERR_USER_INPUT || n == PETSC_ERR_NOT_CONVERGED) {
+  if (n == PETSC_ERR_USER_INPUT || n == PETSC_ERR_NOT_CONVERGED || n == kSolveFailed) {
     if (p == PETSC_ERROR_INITIAL && mess) last_input_error = mess;
     return n;
   }

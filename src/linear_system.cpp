@@ -1,6 +1,7 @@
 #include "granular_isph/linear_system.hpp"
 
 #include "granular_isph/block_cg.hpp"
+#include "granular_isph/errors.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -574,7 +575,7 @@ PetscErrorCode LinearSolver::setReusedOperator(Mat A, const std::vector<PetscInt
   PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &known, 1, MPIU_INT, MPI_MIN,
                              PetscObjectComm(reinterpret_cast<PetscObject>(A))));
   // every term is the same on all ranks (global sizes, iteration counts, the caller's state)
-  bool rebuild = !inner_ || !known || inner_uses_ >= reuse_max_ || M != inner_global_ ||
+  bool rebuild = discard_ || !inner_ || !known || inner_uses_ >= reuse_max_ || M != inner_global_ ||
                  (fresh_its_ >= 0 && op_its_ > reuse_growth_ * fresh_its_);
   if (!rebuild) {
     bool mapped = false;
@@ -582,6 +583,7 @@ PetscErrorCode LinearSolver::setReusedOperator(Mat A, const std::vector<PetscInt
     rebuild = !mapped;
   }
   if (rebuild) PetscCall(buildInner(A));
+  discard_ = false;
   ++inner_uses_;
   op_its_ = 0;
   rebuilt_ = rebuild;
@@ -697,7 +699,7 @@ PetscErrorCode LinearSolver::solve(Vec b, Vec x, Vec reference, const char *syst
   PetscReal xnorm;
   PetscCall(VecNorm(x, NORM_2, &xnorm));
   PetscCheck(report->reason > 0 && std::isfinite(xnorm), PetscObjectComm(reinterpret_cast<PetscObject>(ksp_)),
-             PETSC_ERR_NOT_CONVERGED,
+             kSolveFailed,
              "step %lld: the %s solve failed: %s after %d iterations, residual %g (right-hand side %g); "
              "the last good output is intact. Try a smaller -dt, or other -%s_ksp_* / -%s_pc_* options",
              step, system, KSPConvergedReasons[report->reason], static_cast<int>(report->iterations),
@@ -735,12 +737,14 @@ PetscErrorCode LinearSolver::solveJacobiBlock(const std::vector<Vec> &b, const s
     PetscCall(VecNorm(x[c], NORM_2, &xnorm));
     finite = finite && std::isfinite(xnorm);
   }
+  // the column that failed: the one still iterating when the block stopped (the most iterations; a
+  // column met at the start has residual = |b| and must not be named)
   const SolveReport &worst =
       *std::max_element(reports->begin(), reports->end(), [](const SolveReport &p, const SolveReport &q) {
+        if (p.iterations != q.iterations) return p.iterations < q.iterations;
         return p.residual * q.rhs_norm < q.residual * p.rhs_norm;
       });
-  PetscCheck(result.converged && finite, PetscObjectComm(reinterpret_cast<PetscObject>(ksp_)),
-             PETSC_ERR_NOT_CONVERGED,
+  PetscCheck(result.converged && finite, PetscObjectComm(reinterpret_cast<PetscObject>(ksp_)), kSolveFailed,
              "step %lld: the %s solve failed: %s after %d iterations (block Jacobi-CG), residual %g "
              "(right-hand side %g); the last good output is intact. Try a smaller -dt, -%s_jacobi_margin 0 "
              "(BoomerAMG) or other -%s_ksp_* options",

@@ -61,8 +61,8 @@ int main(int argc, char **argv) {
   if (ierr) return static_cast<int>(ierr);
   ierr = installErrorHandler();
   if (!ierr) ierr = runMain(case_file);
-  if (ierr == PETSC_ERR_USER_INPUT || ierr == PETSC_ERR_NOT_CONVERGED) {
-    // both are detected on every rank together: report once, finalise, exit non-zero
+  if (ierr == PETSC_ERR_USER_INPUT || ierr == PETSC_ERR_NOT_CONVERGED || ierr == kSolveFailed) {
+    // all three are detected on every rank together: report once, finalise, exit non-zero
     int rank = 0;
     MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
     if (rank == 0)

@@ -89,7 +89,7 @@ PetscErrorCode OutputWriter::setUp(const std::vector<OutputRecord> &history, std
   if (rank_ != 0) PetscFunctionReturn(0);
   const std::string csv = config_.output_dir + "/steps.csv";
   const char *header = "step,time,dt,picard_its,visc_its,ppe_its,max_speed,wall_seconds,picard_residual,"
-                       "surface_islands,contact_particles,contact_fx,contact_fy,contact_fz\n";
+                       "surface_islands,contact_particles,contact_fx,contact_fy,contact_fz,retries\n";
   if (restart_step >= 0) {
     // keep the rows up to the restart step (a later, interrupted continuation is discarded)
     std::ifstream in(csv);
@@ -113,11 +113,11 @@ PetscErrorCode OutputWriter::setUp(const std::vector<OutputRecord> &history, std
 PetscErrorCode OutputWriter::appendStepRow(const StepRow &r) {
   PetscFunctionBeginUser;
   if (rank_ != 0) PetscFunctionReturn(0);
-  std::fprintf(steps_csv_, "%lld,%.10g,%.6g,%d,%d,%d,%.6g,%.6g,%.3g,%lld,%lld,%.6g,%.6g,%.6g\n",
+  std::fprintf(steps_csv_, "%lld,%.10g,%.6g,%d,%d,%d,%.6g,%.6g,%.3g,%lld,%lld,%.6g,%.6g,%.6g,%d\n",
                static_cast<long long>(r.step), r.time, r.dt, r.picard_its, r.visc_its, r.ppe_its, r.max_speed,
                r.wall_seconds, r.picard_residual, static_cast<long long>(r.surface_islands),
                static_cast<long long>(r.contact_particles), r.contact_force[0], r.contact_force[1],
-               r.contact_force[2]);
+               r.contact_force[2], r.retries);
   std::fflush(steps_csv_);
   PetscFunctionReturn(0);
 }

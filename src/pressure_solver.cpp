@@ -70,6 +70,23 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
       div += V * dot3(dv, t.g);
     }
     if (!consistent) b[0] = b[1] = b[2] = 0.0;
+    // The correction can turn weights negative where the support is badly truncated. In a row that
+    // then loses diagonal dominance (sum of the fluid weights below the sum of |weights| of the
+    // unknowns) the matrix can be singular: two sprayed particles near the flume's end wall formed a
+    // 2 x 2 block with a zero eigenvalue and GMRES broke down at every dt (docs/theory.md 9.2). Such a
+    // row keeps the Morris weights, which are positive.
+    if (consistent && !dirichlet) {
+      double sum = 0.0, unknown_abs = 0.0;
+      for (auto e = p.begin(i); e < p.end(i); ++e) {
+        const int j = p.j[e];
+        if (!ctx.isFluid(j)) continue;
+        const PairTerms &t = terms[static_cast<std::size_t>(e - p.begin(i))];
+        const double cij = t.cij - V * dot3(b, t.g);
+        sum += cij;
+        if (surface[j] < 0.5) unknown_abs += std::fabs(cij);
+      }
+      if (sum < unknown_abs) b[0] = b[1] = b[2] = 0.0;
+    }
     // pass 2: weights c^_ij = c_ij - V b_i . (L_i grad W_ij), exact for linear p on any support
     for (auto e = p.begin(i); e < p.end(i); ++e) {
       const int j = p.j[e];

@@ -436,6 +436,46 @@ PetscErrorCode Simulation::isphStep(double dt) {
 PetscErrorCode Simulation::move() {
   PetscFunctionBeginUser;
   const double dt = chooseDt();
+  retries_ = 0;
+  const int retries = config_.motion == Motion::Isph ? static_cast<int>(config_.dt_retries) : 0;
+  if (retries == 0) {
+    PetscCall(moveBy(dt));
+    PetscFunctionReturn(0);
+  }
+  // A failed solve is raised after the KSP returned, so every PETSc object is consistent and the step
+  // can be redone from its start: the particle fields (owned and ghosts; the pair list and the halo
+  // are built after the motion) are all the state a step reads. A smaller dt makes both systems
+  // better conditioned (the pressure breakdowns of the flume impact were state-dependent: a restart a
+  // few steps earlier passed the same step, docs/validation.md).
+  step_start_real_ = store_.realFields();
+  step_start_int_ = store_.intFields();
+  for (int attempt = 0;; ++attempt) {
+    const double attempt_dt = std::ldexp(dt, -attempt);
+    const PetscErrorCode ierr = moveBy(attempt_dt);
+    if (ierr != kSolveFailed) {
+      PetscCall(ierr);
+      break;
+    }
+    if (attempt == retries) {
+      PetscCall(PetscPrintf(comm_, "step %lld failed with dt = %g s after %d retr%s (-dt_retries %d)\n",
+                            static_cast<long long>(clock_.step + 1), attempt_dt, attempt,
+                            attempt == 1 ? "y" : "ies", retries));
+      PetscCall(ierr);
+    }
+    PetscCall(PetscPrintf(
+        comm_, "warning: %s\n  the step is redone from its start with dt = %g s (retry %d of %d)\n",
+        lastInputErrorMessage(), 0.5 * attempt_dt, attempt + 1, retries));
+    store_.realFields() = step_start_real_;
+    store_.intFields() = step_start_int_;
+    visc_.discardPreconditioners();
+    ppe_.linearSolver().discardPreconditioner();
+    ++retries_;
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::moveBy(double dt) {
+  PetscFunctionBeginUser;
   clock_.dt = dt;
   if (config_.motion == Motion::Isph) {
     PetscCall(isphStep(dt));
@@ -507,6 +547,7 @@ PetscErrorCode Simulation::observe(bool force_output) {
   row.picard_residual = picard_report_.residual;
   row.surface_islands = island_particles_;
   row.contact_particles = contact_particles_;
+  row.retries = retries_;
   for (int a = 0; a < 3; ++a) row.contact_force[a] = contact_force_[a];
   row.visc_its = static_cast<int>(visc_report_.iterations);
   row.ppe_its = static_cast<int>(ppe_report_.iterations);

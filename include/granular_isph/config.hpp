@@ -105,6 +105,7 @@ struct Config {
   double dt = 1e-3;
   double cfl = 0.0; // 0: fixed dt; > 0: dt = min(-dt, cfl h / max speed)
   PetscInt max_steps = -1;
+  PetscInt dt_retries = 3; // a step whose linear solve fails is redone from its start with dt/2, this often
   // Material
   Vec3 gravity{0, -9.81, 0};
   double rho = 1000.0;

@@ -110,6 +110,9 @@ public:
     reuse_max_ = max_operators;
     reuse_growth_ = growth;
   }
+  // The next setOperator builds a fresh preconditioner whatever the reuse rule says (a step retried
+  // after a failed solve: its rows are numbered like the failed attempt's, not like rows_before says).
+  void discardPreconditioner() { discard_ = true; }
   // Sets a new operator (the preconditioner is rebuilt once for it, or reused: setReuse). rows_before:
   // for every local row, the global row it had in the operator of the previous call (< 0: none);
   // null: unknown (the preconditioner is rebuilt).
@@ -157,6 +160,7 @@ private:
   PetscBool user_pc_type_ = PETSC_FALSE;
   PetscReal user_atol_ = -1.0;
   bool rebuilt_ = true;
+  bool discard_ = false; // discardPreconditioner was called
   // preconditioner reuse (setReuse)
   PetscInt reuse_max_ = 1;
   double reuse_growth_ = 1.5;

@@ -32,6 +32,7 @@ struct StepRow {
   std::int64_t surface_islands = 0;    // particles flagged free-surface for want of one in their group
   std::int64_t contact_particles = 0;  // particles the wall-contact guard stopped
   double contact_force[3] = {0, 0, 0}; // the guard's force on the walls [N, per metre in 2D]
+  int retries = 0;                     // times the step was redone with half the dt after a failed solve
 };
 
 class OutputWriter {

@@ -68,6 +68,7 @@ private:
   PetscErrorCode prepare();
   PetscErrorCode anchorIslands();
   PetscErrorCode move();
+  PetscErrorCode moveBy(double dt);
   PetscErrorCode isphStep(double dt);
   // In simulation_viscous.cpp: the predictor with the rheology's viscosity (Picard).
   PetscErrorCode viscousPredict(IsphContext *ctx, double dt, PetscInt nlocal);
@@ -113,6 +114,9 @@ private:
   double laplacian_scale_ = 1.0; // see latticeLaplacianScale
   double wall_kernel_sum_ = 0.0; // see latticeWallKernelSum (the probes' wetted test)
   double max_speed_ = 0.0;
+  int retries_ = 0;                        // times this step was redone with half the dt (-dt_retries)
+  std::vector<RealField> step_start_real_; // the fields at the start of the step, for a retry
+  std::vector<IntField> step_start_int_;
   bool solvers_ready_ = false;
   bool rows_numbered_ = false; // fluid_row holds this run's numbering of the last step
   double interval_start_wall_ = 0.0;

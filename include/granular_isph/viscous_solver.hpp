@@ -47,6 +47,11 @@ public:
   // The matrix of the last implicit predict (for tests); owned by the solver.
   Mat matrix() const { return A_; }
   LinearSolver &linearSolver() { return solver_; }
+  // The next predictor builds fresh preconditioners (a retried step).
+  void discardPreconditioners() {
+    solver_.discardPreconditioner();
+    coupled_solver_.discardPreconditioner();
+  }
   // Adds to `force` the viscous force on each wall particle in the last predict (viscousWallForces,
   // plus the full-stress term when it was used).
   void wallForces(const IsphContext &ctx, double *force) const;
