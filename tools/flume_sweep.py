@@ -103,11 +103,13 @@ def analyse(d, model, angle, a):
     k = int(np.argmax(fs))
     t_end = float(t[-1])
     late = t >= t_end - a.plateau_window
-    plateau = float(np.mean(force[late])) if t_end >= a.plateau_window + float(t[k]) else float("nan")
+    plateau = float(np.mean(force[late]))
     row = {"angle": angle, "model": model, "dim": geom["dim"], "dx": geom["dx"], "t_reached": t_end,
            "peak_N": float(fs[k]), "t_peak": float(t[k]), "raw_peak_N": float(force.max()),
            "plateau_N": plateau, "peak_over_plateau": float(fs[k]) / plateau if plateau > 0 else float("nan")}
-    row["distinct_peak"] = bool(row["peak_over_plateau"] > a.distinct) if plateau > 0 else ""
+    # a peak inside the plateau window is the force still rising at the end, not an impact peak
+    row["distinct_peak"] = (bool(row["peak_over_plateau"] > a.distinct and t[k] < t_end - a.plateau_window)
+                            if plateau > 0 else "")
     return row, [(angle, model, geom["dim"], geom["dx"], float(ti), float(fi)) for ti, fi in zip(t, force)]
 
 

@@ -1,0 +1,76 @@
+#!/usr/bin/env python3
+"""The force of one flume run on its end wall, in a few numbers (the README's main job, issue 5).
+
+  /usr/bin/python3 tools/flume_force.py output/default [--png force.png]
+
+Prints the time the sand first loads the wall, the peak of the force smoothed over --smooth s (and
+the raw per-step maximum), the plateau (mean over the last --plateau-window s), whether the peak is
+distinct (peak / plateau > 1.25), and the mean force in windows of --window s: over the flume's full
+width (2D: the probe's N/m times -flume_width, tools/flume_case.py), the numbers to hold against the
+experiment (at 45 and 50 deg: "rises to about 200 N and stays, no distinct peak"). The same analysis
+as one row of tools/flume_sweep.py.
+"""
+import argparse
+import os
+import sys
+from types import SimpleNamespace
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from flume_case import flume_geometry, wall_force  # noqa: E402
+from flume_sweep import PLATEAU_N, analyse, smooth  # noqa: E402
+from gisph_h5 import options_of  # noqa: E402
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("output_dir")
+    ap.add_argument("--smooth", type=float, default=0.01, help="moving-average window of the peak [s]")
+    ap.add_argument("--plateau-window", type=float, default=0.5, help="the plateau is the mean over the last [s]")
+    ap.add_argument("--distinct", type=float, default=1.25, help="peak / plateau above this = a distinct peak")
+    ap.add_argument("--window", type=float, default=0.25, help="width of the mean-force windows [s]")
+    ap.add_argument("--png", help="force-time plot")
+    a = ap.parse_args()
+    import h5py
+
+    with h5py.File(os.path.join(a.output_dir, "fields.h5"), "r") as f:
+        geom = flume_geometry(options_of(f))
+    t, force = wall_force(a.output_dir, geom)
+    settings = SimpleNamespace(smooth=a.smooth, plateau_window=a.plateau_window, distinct=a.distinct)
+    row, _ = analyse(a.output_dir, geom["rheology"], geom["angle"], settings)
+    loaded = np.flatnonzero(force > 0)
+    print(f"{geom['dim']}D flume at {geom['angle']:g} deg, {geom['rheology']}, dx {geom['dx']:g} m, "
+          f"run to t = {row['t_reached']:.3f} s; force over the {geom['width']:g} m width")
+    print(f"  sand first loads the wall at t = {t[loaded[0]]:.3f} s" if loaded.size else "  the wall is never loaded")
+    print(f"  peak {row['peak_N']:.0f} N at t = {row['t_peak']:.3f} s (smoothed over {a.smooth:g} s; "
+          f"raw per-step maximum {row['raw_peak_N']:.0f} N)")
+    print(f"  plateau (mean over the last {a.plateau_window:g} s) {row['plateau_N']:.0f} N; peak / plateau "
+          f"{row['peak_over_plateau']:.2f}: {'a distinct' if row['distinct_peak'] else 'no distinct'} peak "
+          f"(the experiment at 45 and 50 deg: about {PLATEAU_N:.0f} N, no distinct peak)")
+    print(f"  mean force per {a.window:g} s window [N]:")
+    for lo in np.arange(0.0, t[-1] - 1e-9, a.window):
+        sel = (t > lo) & (t <= lo + a.window)
+        if sel.any():
+            print(f"    {lo:5.2f}-{lo + a.window:5.2f} s  {np.mean(force[sel]):7.1f}")
+    if a.png:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(7, 3.5))
+        ax.plot(t, force, lw=0.4, color="0.7", label="per step")
+        ax.plot(t, smooth(t, force, a.smooth), lw=1.2, label=f"smoothed over {a.smooth:g} s")
+        ax.axhline(PLATEAU_N, ls="--", color="k", lw=0.8, label="experiment at 45-50 deg: about 200 N")
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("force on the wall [N]")
+        ax.set_title(f"{geom['dim']}D flume {geom['angle']:g} deg, {geom['rheology']}, dx {geom['dx']:g} m")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(a.png, dpi=120)
+        print(f"wrote {a.png}")
+
+
+if __name__ == "__main__":
+    main()
