@@ -22,10 +22,20 @@ const BlockCgEvents &events() {
   return e;
 }
 
-PetscErrorCode blockProduct(Mat B, Vec x, Vec y) {
+// y = B x + shift .* x (shift interleaved like x; empty: none)
+PetscErrorCode blockProduct(Mat B, const std::vector<PetscReal> &shift, Vec x, Vec y) {
   PetscFunctionBeginUser;
   PetscCall(PetscLogEventBegin(events().product, B, 0, 0, 0));
   PetscCall(MatMult(B, x, y));
+  if (!shift.empty()) {
+    const PetscScalar *xx;
+    PetscScalar *yy;
+    PetscCall(VecGetArrayRead(x, &xx));
+    PetscCall(VecGetArray(y, &yy));
+    for (std::size_t e = 0; e < shift.size(); ++e) yy[e] += shift[e] * xx[e];
+    PetscCall(VecRestoreArray(y, &yy));
+    PetscCall(VecRestoreArrayRead(x, &xx));
+  }
   PetscCall(PetscLogEventEnd(events().product, B, 0, 0, 0));
   PetscFunctionReturn(0);
 }
@@ -55,11 +65,14 @@ PetscErrorCode interleave(const std::vector<Vec> &x, Vec X, bool into) {
 } // namespace
 
 PetscErrorCode blockJacobiCg(Mat A, const std::vector<Vec> &b, const std::vector<Vec> &x, PetscReal rtol,
-                             const std::vector<PetscReal> &atol, PetscInt max_it, BlockCgResult *result) {
+                             const std::vector<PetscReal> &atol, PetscInt max_it, BlockCgResult *result,
+                             const std::vector<Vec> *diagonal_shift) {
   PetscFunctionBeginUser;
   const PetscInt k = static_cast<PetscInt>(b.size());
-  PetscCheck(k >= 1 && k <= 3 && x.size() == b.size() && atol.size() == b.size(), PETSC_COMM_SELF,
-             PETSC_ERR_ARG_SIZ, "blockJacobiCg: 1 to 3 columns, as many b, x and atol");
+  PetscCheck(k >= 1 && k <= 3 && x.size() == b.size() && atol.size() == b.size() &&
+                 (!diagonal_shift || diagonal_shift->size() == b.size()),
+             PETSC_COMM_SELF, PETSC_ERR_ARG_SIZ,
+             "blockJacobiCg: 1 to 3 columns, as many b, x, atol and shifts");
   PetscCall(PetscLogEventBegin(events().solve, A, 0, 0, 0));
   MPI_Comm comm = PetscObjectComm(reinterpret_cast<PetscObject>(A));
   PetscInt n;
@@ -72,11 +85,26 @@ PetscErrorCode blockJacobiCg(Mat A, const std::vector<Vec> &b, const std::vector
   PetscCall(VecDuplicate(X, &Q));
   PetscCall(MatCreateVecs(A, &D, nullptr));
   PetscCall(MatGetDiagonal(A, D));
-  std::vector<PetscReal> inv_diag(n);
+  // per column (interleaved): the shift and the inverse of the column's own diagonal
+  std::vector<PetscReal> shift, inv_diag(k * n);
+  if (diagonal_shift) {
+    Vec S;
+    PetscCall(VecDuplicate(X, &S));
+    PetscCall(interleave(*diagonal_shift, S, true));
+    const PetscScalar *ss;
+    PetscCall(VecGetArrayRead(S, &ss));
+    shift.assign(ss, ss + k * n);
+    PetscCall(VecRestoreArrayRead(S, &ss));
+    PetscCall(VecDestroy(&S));
+  }
   {
     const PetscScalar *d;
     PetscCall(VecGetArrayRead(D, &d));
-    for (PetscInt i = 0; i < n; ++i) inv_diag[i] = d[i] != 0 ? 1.0 / d[i] : 1.0;
+    for (PetscInt i = 0; i < n; ++i)
+      for (PetscInt c = 0; c < k; ++c) {
+        const PetscReal dc = d[i] + (shift.empty() ? 0.0 : shift[k * i + c]);
+        inv_diag[k * i + c] = dc != 0 ? 1.0 / dc : 1.0;
+      }
     PetscCall(VecRestoreArrayRead(D, &d));
   }
   PetscCall(VecDestroy(&D));
@@ -90,7 +118,7 @@ PetscErrorCode blockJacobiCg(Mat A, const std::vector<Vec> &b, const std::vector
   // r = b - A x, p = z = D^-1 r; sums[c] = |b_c|^2, sums[k + c] = |r_c|^2, sums[2k + c] = r_c . z_c
   PetscCall(interleave(x, X, true));
   PetscCall(interleave(b, R, true));
-  PetscCall(blockProduct(B, X, Q));
+  PetscCall(blockProduct(B, shift, X, Q));
   std::vector<PetscReal> sums(3 * k, 0.0), rz(k);
   PetscScalar *xx, *rr, *pp, *qq;
   PetscCall(VecGetArray(R, &rr));
@@ -101,7 +129,7 @@ PetscErrorCode blockJacobiCg(Mat A, const std::vector<Vec> &b, const std::vector
       const PetscInt e = k * i + c;
       sums[c] += rr[e] * rr[e];
       rr[e] -= qq[e];
-      pp[e] = inv_diag[i] * rr[e];
+      pp[e] = inv_diag[e] * rr[e];
       sums[k + c] += rr[e] * rr[e];
       sums[2 * k + c] += rr[e] * pp[e];
     }
@@ -121,7 +149,7 @@ PetscErrorCode blockJacobiCg(Mat A, const std::vector<Vec> &b, const std::vector
 
   for (PetscInt it = 0; std::any_of(active.begin(), active.end(), [](char a) { return a; }); ++it) {
     if (it >= max_it) break;
-    PetscCall(blockProduct(B, P, Q));
+    PetscCall(blockProduct(B, shift, P, Q));
     std::vector<PetscReal> pq(k, 0.0);
     PetscCall(VecGetArray(P, &pp));
     PetscCall(VecGetArray(Q, &qq));
@@ -149,7 +177,7 @@ PetscErrorCode blockJacobiCg(Mat A, const std::vector<Vec> &b, const std::vector
         xx[e] += alpha[c] * pp[e];
         rr[e] -= alpha[c] * qq[e];
         next[c] += rr[e] * rr[e];
-        next[k + c] += inv_diag[i] * rr[e] * rr[e];
+        next[k + c] += inv_diag[e] * rr[e] * rr[e];
       }
     PetscCall(VecRestoreArray(X, &xx));
     PetscCall(VecRestoreArray(Q, &qq));
@@ -167,7 +195,7 @@ PetscErrorCode blockJacobiCg(Mat A, const std::vector<Vec> &b, const std::vector
     // p = D^-1 r + beta p for the columns still iterating
     for (PetscInt i = 0; i < n; ++i)
       for (PetscInt c = 0; c < k; ++c)
-        if (active[c]) pp[k * i + c] = inv_diag[i] * rr[k * i + c] + beta[c] * pp[k * i + c];
+        if (active[c]) pp[k * i + c] = inv_diag[k * i + c] * rr[k * i + c] + beta[c] * pp[k * i + c];
     PetscCall(VecRestoreArray(R, &rr));
     PetscCall(VecRestoreArray(P, &pp));
     if (result->breakdown) break;

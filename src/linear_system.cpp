@@ -451,6 +451,20 @@ PetscErrorCode LinearSolver::setOperator(Mat A, bool constant_null_space,
   PetscFunctionReturn(0);
 }
 
+PetscErrorCode LinearSolver::swapOperator(Mat A) {
+  PetscFunctionBeginUser;
+  PetscCheck(!jacobi_, PetscObjectComm(reinterpret_cast<PetscObject>(ksp_)), PETSC_ERR_ORDER,
+             "swapOperator: not for an operator the Jacobi margin rule gave Jacobi");
+  Mat P;
+  PetscCall(KSPGetOperators(ksp_, nullptr, &P));
+  // the same P object, unchanged: PCSetUp does not rebuild the preconditioner (a reused one, a shell,
+  // ignores the operators anyway)
+  PetscCall(KSPSetOperators(ksp_, A, P));
+  op_ = A;
+  op_norm_ = -1.0;
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode LinearSolver::destroyInner() {
   PetscFunctionBeginUser;
   local_perm_.clear();
@@ -708,7 +722,7 @@ PetscErrorCode LinearSolver::solve(Vec b, Vec x, Vec reference, const char *syst
 PetscErrorCode LinearSolver::solveJacobiBlock(const std::vector<Vec> &b, const std::vector<Vec> &x,
                                               const std::vector<Vec> &reference, const char *system,
                                               long long step, std::vector<SolveReport> *reports,
-                                              double operator_scale) {
+                                              double operator_scale, const std::vector<Vec> *diagonal_shift) {
   PetscFunctionBeginUser;
   PetscCheck(jacobi_, PetscObjectComm(reinterpret_cast<PetscObject>(ksp_)), PETSC_ERR_ORDER,
              "solveJacobiBlock: the operator did not get Jacobi through the margin rule");
@@ -720,7 +734,7 @@ PetscErrorCode LinearSolver::solveJacobiBlock(const std::vector<Vec> &b, const s
   for (std::size_t c = 0; c < b.size(); ++c)
     PetscCall(residualFloor(reference[c], operator_scale, &floor[c]));
   BlockCgResult result;
-  PetscCall(blockJacobiCg(op_, b, x, rtol, floor, maxits, &result));
+  PetscCall(blockJacobiCg(op_, b, x, rtol, floor, maxits, &result, diagonal_shift));
   reports->assign(b.size(), SolveReport{});
   bool finite = true;
   for (std::size_t c = 0; c < b.size(); ++c) {

@@ -37,7 +37,11 @@ void shearRates(const IsphContext &ctx, const double *v, std::vector<double> *sh
       } else if (no_slip) {
         const double beta =
             noSlipFactor(&x[3 * i], &x[3 * j], &normal[3 * j], depth[j], c.wall_beta_max, c.dx);
-        for (int a = 0; a < 3; ++a) dv[a] = beta * (v[3 * j + a] - v[3 * i + a]);
+        // the wall velocity the viscous operator gives: mirrored in the tangential part only
+        double rel[3];
+        for (int a = 0; a < 3; ++a) rel[a] = v[3 * j + a] - v[3 * i + a];
+        tangentialPart(&normal[3 * j], rel, dv);
+        for (int a = 0; a < 3; ++a) dv[a] *= beta;
       } else {
         for (int a = 0; a < 3; ++a) dv[a] = 0.0;
       }

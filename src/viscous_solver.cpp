@@ -10,7 +10,7 @@
 namespace granular_isph {
 
 ViscousSolver::~ViscousSolver() {
-  for (Mat *m : {&A_, &coupled_})
+  for (Mat *m : {&A_, &A_component_, &coupled_})
     if (*m) MatDestroy(m);
 }
 
@@ -51,21 +51,28 @@ void ViscousSolver::wallForces(const IsphContext &ctx, double *force) const {
   if (!grad_nu_.empty()) transposeStressWallForces(ctx, grad_nu_, force);
 }
 
-void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std::vector<double> *rhs) {
+void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std::vector<double> *rhs,
+                         std::vector<double> *diagonal_shift) {
   const Config &c = *ctx.config;
   const NeighborList &p = *ctx.pairs;
   const ParticleStore &s = *ctx.store;
   const double *x = s.real(ctx.f->position), *v = s.real(ctx.f->velocity);
+  const double *lagged = s.real(ctx.f->velocity_star);
   const double *normal = s.real(ctx.f->wall_normal), *depth = s.real(ctx.f->wall_depth);
   const std::int64_t *row = s.integer(ctx.f->fluid_row);
   const bool no_slip = c.wall_slip == WallSlip::NoSlip;
+  const int dim = c.dim;
   const double V = ctx.volume;
   rows->clear();
   rows->reserve(ctx.fluid.size(), p.j.size());
   rhs->assign(3 * ctx.fluid.size(), 0.0);
+  if (diagonal_shift) diagonal_shift->assign(dim * ctx.fluid.size(), 0.0);
   for (std::size_t k = 0; k < ctx.fluid.size(); ++k) {
     const std::size_t i = ctx.fluid[k];
-    double diag = 1.0, wall_rhs[3] = {0, 0, 0};
+    // wall sums of the tangential term dt a beta (I - n n)(v_i - v_w): its diagonal part per component,
+    // and the cross-component part, which goes to the right-hand side with the lagged velocity
+    double diag = 1.0, wall[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}}, wall_rhs[3] = {0, 0, 0};
+    double implicit[3] = {0, 0, 0}; // the implicit diagonal D of the wall term per component
     for (auto e = p.begin(i); e < p.end(i); ++e) {
       const int j = p.j[e];
       double xij[3];
@@ -74,18 +81,33 @@ void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std
         diag += dt * a;
         rows->add(static_cast<PetscInt>(row[j]), -V * dt * a);
       } else if (no_slip) {
-        const double beta =
-            noSlipFactor(&x[3 * i], &x[3 * j], &normal[3 * j], depth[j], c.wall_beta_max, c.dx);
-        diag += dt * a * beta;
-        for (int d = 0; d < 3; ++d) wall_rhs[d] += dt * a * beta * v[3 * j + d];
+        const double *n = &normal[3 * j];
+        const double w = dt * a * noSlipFactor(&x[3 * i], &x[3 * j], n, depth[j], c.wall_beta_max, c.dx);
+        double vt[3];
+        tangentialPart(n, &v[3 * j], vt);
+        const double n1 = std::fabs(n[0]) + std::fabs(n[1]) + std::fabs(n[2]);
+        for (int b = 0; b < 3; ++b) {
+          wall_rhs[b] += w * vt[b];
+          for (int d = 0; d < 3; ++d) wall[b][d] += w * ((b == d ? 1.0 : 0.0) - n[b] * n[d]);
+          // D_b = W_bb + sum_{d != b} |W_bd|: D - W is diagonally dominant, hence >= 0, so lagging it
+          // keeps every mode's amplification in (0, 1] (exact, W = D, for walls along the axes)
+          implicit[b] += w * (1.0 - n[b] * n[b] + std::fabs(n[b]) * (n1 - std::fabs(n[b])));
+        }
       }
     }
-    rows->add(static_cast<PetscInt>(row[i]), V * diag);
+    // the matrix of the preconditioner: the mean of the components' diagonals
+    double mean_wall = 0.0;
+    for (int d = 0; d < dim; ++d) mean_wall += implicit[d] / dim;
+    rows->add(static_cast<PetscInt>(row[i]), V * (diag + mean_wall));
     rows->endRow();
     const double *grad_p = &ctx.old_pressure_gradient[3 * k];
-    for (int d = 0; d < 3; ++d)
-      (*rhs)[3 * k + d] =
-          d < c.dim ? V * (v[3 * i + d] + dt * (c.gravity[d] - grad_p[d] / c.rho) + wall_rhs[d]) : 0.0;
+    for (int d = 0; d < dim; ++d) {
+      if (diagonal_shift) (*diagonal_shift)[dim * k + d] = V * (implicit[d] - mean_wall);
+      // the rest, (D - W) v, with the lagged velocity
+      double cross = implicit[d] * lagged[3 * i + d];
+      for (int b = 0; b < dim; ++b) cross -= wall[d][b] * lagged[3 * i + b];
+      (*rhs)[3 * k + d] = V * (v[3 * i + d] + dt * (c.gravity[d] - grad_p[d] / c.rho) + wall_rhs[d] + cross);
+    }
   }
 }
 
@@ -104,9 +126,11 @@ void viscousWallForces(const IsphContext &ctx, double *force) {
       double xij[3];
       const double a = ctx.pairNu(i, j) * ctx.laplacianWeight(e, ctx.pair(i, j, xij));
       const double beta = noSlipFactor(&x[3 * i], &x[3 * j], &normal[3 * j], depth[j], c.wall_beta_max, c.dx);
-      // the reaction of the wall term m_i a beta (v_j - v*_i) of particle i's momentum balance
-      for (int d = 0; d < c.dim; ++d)
-        force[3 * j + d] += mass[i] * a * beta * (vs[3 * i + d] - vs[3 * j + d]);
+      // the reaction of the wall term m_i a beta (I - n n)(v_j - v*_i) of particle i's momentum balance
+      double rel[3], rel_t[3];
+      for (int d = 0; d < 3; ++d) rel[d] = vs[3 * i + d] - vs[3 * j + d];
+      tangentialPart(&normal[3 * j], rel, rel_t);
+      for (int d = 0; d < c.dim; ++d) force[3 * j + d] += mass[i] * a * beta * rel_t[d];
     }
 }
 
@@ -140,7 +164,10 @@ PetscErrorCode ViscousSolver::predictExplicit(const IsphContext &ctx, double dt)
       } else if (no_slip) {
         const double beta =
             noSlipFactor(&x[3 * i], &x[3 * j], &normal[3 * j], depth[j], c.wall_beta_max, c.dx);
-        for (int d = 0; d < 3; ++d) acc[d] += a * beta * (v[3 * j + d] - v[3 * i + d]);
+        double rel[3], rel_t[3];
+        for (int d = 0; d < 3; ++d) rel[d] = v[3 * j + d] - v[3 * i + d];
+        tangentialPart(&normal[3 * j], rel, rel_t);
+        for (int d = 0; d < 3; ++d) acc[d] += a * beta * rel_t[d];
       }
     }
     for (int d = 0; d < 3; ++d) vs[3 * i + d] = d < c.dim ? v[3 * i + d] + dt * acc[d] : 0.0;
@@ -170,8 +197,8 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
   }
   grad_nu_.clear();
   RowBuffer rows;
-  std::vector<double> rhs;
-  assembleViscousRows(ctx, dt, &rows, &rhs);
+  std::vector<double> rhs, shift;
+  assembleViscousRows(ctx, dt, &rows, &rhs, &shift);
   if (same_pattern && A_) {
     // a Picard iteration: the pairs are those of the last call, only the values change
     PetscCall(updateMatrixValues(rows, A_));
@@ -190,26 +217,43 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
       same_pattern ? &same_rows : (ctx.rows_before.empty() ? nullptr : &ctx.rows_before);
   PetscCall(solver_.setOperator(A_, false, rows_before));
   const int dim = ctx.config->dim;
-  std::vector<Vec> b(dim), x(dim);
+  // component d's operator is A_d = A_ + diag(s_d), s_d = D_d - D_mean (assembleViscousRows)
+  std::vector<Vec> b(dim), x(dim), s_d(dim);
   Vec residual;
   PetscCall(MatCreateVecs(A_, &residual, nullptr));
   const double vref = ctx.config->gravityMagnitude() * dt; // the speed gravity gives in one step
-  double norms[3] = {0.0, 0.0, 0.0}; // |b - A x0|^2, |b|^2 and |x0 + vref|^2 over the components
+  double norms[3] = {0.0, 0.0, 0.0}; // |b - A_d x0|^2, |b|^2 and |x0 + vref|^2 over the components
   for (int d = 0; d < dim; ++d) {
     PetscCall(VecDuplicate(residual, &b[d]));
     PetscCall(VecDuplicate(residual, &x[d]));
-    PetscScalar *bb, *xx;
+    PetscCall(VecDuplicate(residual, &s_d[d]));
+    PetscScalar *bb, *xx, *ss;
     PetscCall(VecGetArray(b[d], &bb));
     PetscCall(VecGetArray(x[d], &xx));
+    PetscCall(VecGetArray(s_d[d], &ss));
     for (PetscInt k = 0; k < nlocal; ++k) {
       bb[k] = rhs[3 * k + d];
       xx[k] = vs[3 * ctx.fluid[k] + d]; // warm start: v^n, or the last Picard iterate
+      ss[k] = shift[dim * k + d];
     }
     PetscCall(VecRestoreArray(b[d], &bb));
     PetscCall(VecRestoreArray(x[d], &xx));
+    PetscCall(VecRestoreArray(s_d[d], &ss));
     if (skip_below < 0) continue; // only a Picard iteration asks for the initial residual
     PetscCall(MatMult(A_, x[d], residual));
     PetscCall(VecAYPX(residual, -1.0, b[d]));
+    {
+      // b - A_d x0 = b - A_ x0 - s_d x0
+      PetscScalar *rr;
+      const PetscScalar *xx0, *sd;
+      PetscCall(VecGetArray(residual, &rr));
+      PetscCall(VecGetArrayRead(x[d], &xx0));
+      PetscCall(VecGetArrayRead(s_d[d], &sd));
+      for (PetscInt k = 0; k < nlocal; ++k) rr[k] -= sd[k] * xx0[k];
+      PetscCall(VecRestoreArrayRead(s_d[d], &sd));
+      PetscCall(VecRestoreArrayRead(x[d], &xx0));
+      PetscCall(VecRestoreArray(residual, &rr));
+    }
     PetscReal rn, bn;
     PetscCall(VecNorm(residual, NORM_2, &rn));
     PetscCall(VecNorm(b[d], NORM_2, &bn));
@@ -226,7 +270,8 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
   }
   const bool solve = !report->guess_accepted;
   if (solve && solver_.usingJacobi()) {
-    // all components in one block Jacobi-CG: one pass over A per iteration instead of one per component
+    // all components in one block Jacobi-CG: one pass over A_ per iteration instead of one per
+    // component, each component's own diagonal added to the product and to its Jacobi preconditioner
     std::vector<Vec> reference(dim);
     for (int d = 0; d < dim; ++d) {
       PetscCall(VecDuplicate(residual, &reference[d]));
@@ -234,7 +279,7 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
       PetscCall(VecShift(reference[d], vref));
     }
     std::vector<SolveReport> r;
-    PetscCall(solver_.solveJacobiBlock(b, x, reference, "visc", ctx.step, &r, ctx.volume));
+    PetscCall(solver_.solveJacobiBlock(b, x, reference, "visc", ctx.step, &r, ctx.volume, &s_d));
     for (int d = 0; d < dim; ++d) {
       report->iterations += r[d].iterations;
       report->residual = std::max(report->residual, r[d].residual);
@@ -245,25 +290,39 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
       PetscCall(VecRestoreArrayRead(x[d], &sol));
     }
   }
-  for (int d = 0; d < dim && solve && !solver_.usingJacobi(); ++d) {
-    // size of the solution: |v^n| plus the velocity gravity gives in one step
-    PetscCall(VecCopy(x[d], residual));
-    PetscCall(VecShift(residual, vref));
-    SolveReport r;
-    // A = V (I + dt nu K) with K a Laplacian: a smooth velocity sees A ~ V. |A|_inf would be far too
-    // large where the viscosity is high and let the solve stop before the Picard residual is met
-    PetscCall(solver_.solve(b[d], x[d], residual, "visc", ctx.step, &r, ctx.volume));
-    report->iterations += r.iterations;
-    report->residual = std::max(report->residual, r.residual);
-    const PetscScalar *sol;
-    PetscCall(VecGetArrayRead(x[d], &sol));
-    for (PetscInt k = 0; k < nlocal; ++k) vs[3 * ctx.fluid[k] + d] = sol[k];
-    PetscCall(VecRestoreArrayRead(x[d], &sol));
+  if (solve && !solver_.usingJacobi()) {
+    // one solve per component with its own operator A_d, preconditioned by what was built from A_
+    if (same_pattern && A_component_) {
+      PetscCall(MatCopy(A_, A_component_, SAME_NONZERO_PATTERN));
+    } else {
+      if (A_component_) PetscCall(MatDestroy(&A_component_));
+      PetscCall(MatDuplicate(A_, MAT_COPY_VALUES, &A_component_));
+    }
+    Vec mean_diagonal;
+    PetscCall(VecDuplicate(residual, &mean_diagonal));
+    PetscCall(MatGetDiagonal(A_, mean_diagonal));
+    for (int d = 0; d < dim; ++d) {
+      PetscCall(VecWAXPY(residual, 1.0, mean_diagonal, s_d[d]));
+      PetscCall(MatDiagonalSet(A_component_, residual, INSERT_VALUES));
+      PetscCall(solver_.swapOperator(A_component_));
+      // size of the solution: |v^n| plus the velocity gravity gives in one step
+      PetscCall(VecCopy(x[d], residual));
+      PetscCall(VecShift(residual, vref));
+      SolveReport r;
+      // A = V (I + dt nu K) with K a Laplacian: a smooth velocity sees A ~ V. |A|_inf would be far too
+      // large where the viscosity is high and let the solve stop before the Picard residual is met
+      PetscCall(solver_.solve(b[d], x[d], residual, "visc", ctx.step, &r, ctx.volume));
+      report->iterations += r.iterations;
+      report->residual = std::max(report->residual, r.residual);
+      const PetscScalar *sol;
+      PetscCall(VecGetArrayRead(x[d], &sol));
+      for (PetscInt k = 0; k < nlocal; ++k) vs[3 * ctx.fluid[k] + d] = sol[k];
+      PetscCall(VecRestoreArrayRead(x[d], &sol));
+    }
+    PetscCall(VecDestroy(&mean_diagonal));
   }
-  for (int d = 0; d < dim; ++d) {
-    PetscCall(VecDestroy(&b[d]));
-    PetscCall(VecDestroy(&x[d]));
-  }
+  for (int d = 0; d < dim; ++d)
+    for (Vec *vec : {&b[d], &x[d], &s_d[d]}) PetscCall(VecDestroy(vec));
   PetscCall(VecDestroy(&residual));
   PetscFunctionReturn(0);
 }

@@ -20,8 +20,8 @@ void pairTransposeBlock(const IsphContext &ctx, std::size_t i, std::int64_t e, c
       t[b][a] = b < dim && a < dim ? g[b] * grad_nu[a] - two_over_d * g[a] * grad_nu[b] : 0.0;
 }
 
-// The velocity difference of a pair enters as v_j - v_i (fluid) or beta (v_wall - v_i) (no-slip wall);
-// 0: the pair is left out (free slip).
+// The velocity difference of a pair enters as v_j - v_i (fluid) or beta (I - n n)(v_wall - v_i) (no-slip
+// wall, tangential part only: boundary.hpp tangentialPart); 0: the pair is left out (free slip).
 double differenceFactor(const IsphContext &ctx, std::size_t i, int j) {
   if (ctx.isFluid(j)) return 1.0;
   const Config &c = *ctx.config;
@@ -30,6 +30,13 @@ double differenceFactor(const IsphContext &ctx, std::size_t i, int j) {
   const double *x = s.real(ctx.f->position);
   return noSlipFactor(&x[3 * i], &x[3 * j], &s.real(ctx.f->wall_normal)[3 * j], s.real(ctx.f->wall_depth)[j],
                       c.wall_beta_max, c.dx);
+}
+// P = I for a fluid pair, I - n n for a wall pair: what the pair's velocity difference is multiplied by.
+void differenceProjector(const IsphContext &ctx, int j, double P[3][3]) {
+  const double *n = &ctx.store->real(ctx.f->wall_normal)[3 * j];
+  const bool wall = !ctx.isFluid(j);
+  for (int b = 0; b < 3; ++b)
+    for (int a = 0; a < 3; ++a) P[b][a] = (a == b ? 1.0 : 0.0) - (wall ? n[b] * n[a] : 0.0);
 }
 } // namespace
 
@@ -71,6 +78,7 @@ void assembleCoupledViscousRows(const IsphContext &ctx, double dt, const std::ve
   for (std::size_t k = 0; k < ctx.fluid.size(); ++k) {
     const std::size_t i = ctx.fluid[k];
     double diag_laplacian = 1.0, diag_t[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}}, wall_rhs[3] = {0, 0, 0};
+    double diag_wall[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}}; // the wall pairs' tangential Laplacian
     fluid.clear();
     for (auto e = p.begin(i); e < p.end(i); ++e) {
       const int j = p.j[e];
@@ -82,17 +90,25 @@ void assembleCoupledViscousRows(const IsphContext &ctx, double dt, const std::ve
       pairTransposeBlock(ctx, i, e, xij, &grad_nu[3 * k], n.t);
       for (int b = 0; b < 3; ++b)
         for (int a = 0; a < 3; ++a) n.t[b][a] *= dt * V;
-      diag_laplacian += beta * n.laplacian;
-      for (int b = 0; b < 3; ++b)
-        for (int a = 0; a < 3; ++a) diag_t[b][a] += beta * n.t[b][a];
       if (ctx.isFluid(j)) {
+        diag_laplacian += n.laplacian;
+        for (int b = 0; b < 3; ++b)
+          for (int a = 0; a < 3; ++a) diag_t[b][a] += n.t[b][a];
         n.column = static_cast<PetscInt>(dim * row[j]);
         fluid.push_back(n);
       } else {
-        for (int b = 0; b < dim; ++b) {
-          wall_rhs[b] += beta * n.laplacian * v[3 * j + b];
-          for (int a = 0; a < dim; ++a) wall_rhs[b] += beta * n.t[b][a] * v[3 * j + a];
-        }
+        // beta (I - n n)(v_wall - v_i) through both the Laplacian and the transpose term
+        double P[3][3], tP[3][3];
+        differenceProjector(ctx, j, P);
+        for (int b = 0; b < 3; ++b)
+          for (int a = 0; a < 3; ++a) {
+            tP[b][a] = 0.0;
+            for (int m = 0; m < 3; ++m) tP[b][a] += n.t[b][m] * P[m][a];
+            diag_wall[b][a] += beta * (n.laplacian * P[b][a] + tP[b][a]);
+          }
+        for (int b = 0; b < dim; ++b)
+          for (int a = 0; a < dim; ++a)
+            wall_rhs[b] += beta * (n.laplacian * P[b][a] + tP[b][a]) * v[3 * j + a];
       }
     }
     const PetscInt own = static_cast<PetscInt>(dim * row[i]);
@@ -101,7 +117,8 @@ void assembleCoupledViscousRows(const IsphContext &ctx, double dt, const std::ve
         for (int a = 0; a < dim; ++a)
           rows->add(n.column + a, -V * ((a == b ? n.laplacian : 0.0) + n.t[b][a]));
       }
-      for (int a = 0; a < dim; ++a) rows->add(own + a, V * ((a == b ? diag_laplacian : 0.0) + diag_t[b][a]));
+      for (int a = 0; a < dim; ++a)
+        rows->add(own + a, V * ((a == b ? diag_laplacian : 0.0) + diag_t[b][a] + diag_wall[b][a]));
       rows->endRow();
       const double *grad_p = &ctx.old_pressure_gradient[3 * k];
       (*rhs)[dim * k + b] = V * (v[3 * i + b] + dt * (c.gravity[b] - grad_p[b] / c.rho) + wall_rhs[b]);
@@ -117,12 +134,16 @@ void addTransposeStress(const IsphContext &ctx, const double *v, std::size_t k,
     const int j = p.j[e];
     const double beta = differenceFactor(ctx, i, j);
     if (beta == 0.0) continue;
-    double xij[3], t[3][3];
+    double xij[3], t[3][3], P[3][3], dv[3];
     ctx.pair(i, j, xij);
     pairTransposeBlock(ctx, i, e, xij, &grad_nu[3 * k], t);
-    // fluid: beta 1 and v_j - v_i; wall: beta (v_wall - v_i)
+    differenceProjector(ctx, j, P);
+    // fluid: beta 1 and v_j - v_i; wall: beta (I - n n)(v_wall - v_i)
+    for (int m = 0; m < 3; ++m)
+      dv[m] = P[m][0] * (v[3 * j] - v[3 * i]) + P[m][1] * (v[3 * j + 1] - v[3 * i + 1]) +
+              P[m][2] * (v[3 * j + 2] - v[3 * i + 2]);
     for (int b = 0; b < 3; ++b)
-      for (int a = 0; a < 3; ++a) acc[b] += ctx.volume * beta * t[b][a] * (v[3 * j + a] - v[3 * i + a]);
+      for (int a = 0; a < 3; ++a) acc[b] += ctx.volume * beta * t[b][a] * dv[a];
   }
 }
 
@@ -137,13 +158,14 @@ void transposeStressWallForces(const IsphContext &ctx, const std::vector<double>
       const int j = p.j[e];
       if (ctx.isFluid(j)) continue;
       const double beta = differenceFactor(ctx, i, j);
-      double xij[3], t[3][3];
+      double xij[3], t[3][3], rel[3], rel_t[3];
       ctx.pair(i, j, xij);
       pairTransposeBlock(ctx, i, e, xij, &grad_nu[3 * k], t);
-      // the reaction of the term m_i V beta t (v_wall - v*_i) of particle i's momentum balance
+      for (int a = 0; a < 3; ++a) rel[a] = vs[3 * i + a] - vs[3 * j + a];
+      tangentialPart(&s.real(ctx.f->wall_normal)[3 * j], rel, rel_t);
+      // the reaction of the term m_i V beta t (I - n n)(v_wall - v*_i) of particle i's momentum balance
       for (int b = 0; b < 3; ++b)
-        for (int a = 0; a < 3; ++a)
-          force[3 * j + b] += mass[i] * ctx.volume * beta * t[b][a] * (vs[3 * i + a] - vs[3 * j + a]);
+        for (int a = 0; a < 3; ++a) force[3 * j + b] += mass[i] * ctx.volume * beta * t[b][a] * rel_t[a];
     }
   }
 }

@@ -113,6 +113,85 @@ TEST(BlockJacobiCg, EachColumnAsItsOwnJacobiCgSmallColumnToItsOwnTolerance) {
   MatDestroy(&A);
 }
 
+// Each column with its own diagonal, A + diag(s_c) (the viscous components, whose tangential wall terms
+// differ on the diagonal only): column c must follow PETSc's Jacobi-CG on the assembled A + diag(s_c)
+// (its iterations, its solution), so both the product and the Jacobi preconditioner take the shift.
+TEST(BlockJacobiCg, PerColumnDiagonalShiftIsEachColumnsOwnOperator) {
+  const MPI_Comm comm = PETSC_COMM_WORLD;
+  Mat A;
+  ASSERT_EQ(shiftedLaplacian(comm, 2.0, &A), 0);
+  const double rtol = 1e-8;
+  // shifts of either sign that keep every row dominant (the diagonal exceeds the off-diagonal sum by at
+  // least 1); the large one on every 7th row is what Jacobi must see: with A's diagonal in the
+  // preconditioner instead, column 1 took 44 iterations, not 21
+  const double amplitude[3] = {0.0, 40.0, -0.9};
+  std::vector<Vec> b(3), x(3), shift(3);
+  for (int c = 0; c < 3; ++c) {
+    MatCreateVecs(A, &x[c], &b[c]);
+    VecDuplicate(b[c], &shift[c]);
+    fill(b[c], 1.0, c);
+    fill(x[c], 0.1, 2.0 * c);
+    PetscInt rstart, rend;
+    VecGetOwnershipRange(shift[c], &rstart, &rend);
+    PetscScalar *ss;
+    VecGetArray(shift[c], &ss);
+    for (PetscInt g = rstart; g < rend; ++g) ss[g - rstart] = amplitude[c] * (g % 7 == 0 ? 1.0 : 0.02);
+    VecRestoreArray(shift[c], &ss);
+  }
+  std::vector<Vec> reference(3);
+  std::vector<PetscInt> its(3);
+  Vec diagonal;
+  MatCreateVecs(A, &diagonal, nullptr);
+  MatGetDiagonal(A, diagonal);
+  for (int c = 0; c < 3; ++c) {
+    Mat Ac;
+    MatDuplicate(A, MAT_COPY_VALUES, &Ac);
+    Vec dc;
+    VecDuplicate(diagonal, &dc);
+    VecWAXPY(dc, 1.0, diagonal, shift[c]);
+    MatDiagonalSet(Ac, dc, INSERT_VALUES);
+    KSP ksp;
+    KSPCreate(comm, &ksp);
+    KSPSetType(ksp, KSPCG);
+    PC pc;
+    KSPGetPC(ksp, &pc);
+    PCSetType(pc, PCJACOBI);
+    KSPSetOperators(ksp, Ac, Ac);
+    KSPSetTolerances(ksp, rtol, 1e-50, 1e10, 1000);
+    KSPSetInitialGuessNonzero(ksp, PETSC_TRUE);
+    KSPSetNormType(ksp, KSP_NORM_UNPRECONDITIONED);
+    VecDuplicate(x[c], &reference[c]);
+    VecCopy(x[c], reference[c]);
+    ASSERT_EQ(KSPSolve(ksp, b[c], reference[c]), 0);
+    KSPGetIterationNumber(ksp, &its[c]);
+    KSPDestroy(&ksp);
+    VecDestroy(&dc);
+    MatDestroy(&Ac);
+  }
+  BlockCgResult result;
+  ASSERT_EQ(blockJacobiCg(A, b, x, rtol, {0.0, 0.0, 0.0}, 1000, &result, &shift), 0);
+  EXPECT_TRUE(result.converged);
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_NEAR(result.iterations[c], its[c], 1) << "column " << c;
+    EXPECT_LE(result.residual[c], rtol * result.rhs_norm[c]) << "column " << c;
+    EXPECT_LT(relativeDifference(x[c], reference[c]), 20 * rtol) << "column " << c;
+  }
+  // the shifts matter: the solutions of the shifted columns differ from A's own by far more than rtol
+  for (int c = 1; c < 3; ++c) {
+    Vec plain;
+    VecDuplicate(x[c], &plain);
+    VecSet(plain, 0.0);
+    BlockCgResult unshifted;
+    ASSERT_EQ(blockJacobiCg(A, {b[c]}, {plain}, rtol, {0.0}, 1000, &unshifted), 0);
+    EXPECT_GT(relativeDifference(plain, x[c]), 1e-3) << "column " << c;
+    VecDestroy(&plain);
+  }
+  for (int c = 0; c < 3; ++c)
+    for (Vec *v : {&b[c], &x[c], &shift[c], &reference[c]}) VecDestroy(v);
+  VecDestroy(&diagonal);
+  MatDestroy(&A);
+}
+
 TEST(BlockJacobiCg, IndefiniteOperatorIsReportedNotConverged) {
   const MPI_Comm comm = PETSC_COMM_WORLD;
   Mat A;

@@ -21,7 +21,11 @@ struct BlockCgResult {
 // recurrence (its own alpha and beta: the same iterates as one CG per column) and stops when
 // |b_c - A x_c| <= max(rtol |b_c|, atol[c]), the test of PETSc's KSPConvergedDefault with the
 // unpreconditioned norm. Stops without convergence after max_it iterations or at a breakdown.
+// diagonal_shift (may be null, else one vector a column, A's row layout): column c solves
+// (A + diag(s_c)) x_c = b_c, each with the Jacobi preconditioner of its own diagonal; the product stays
+// one pass over A for all columns (the viscous components, whose wall terms differ on the diagonal only).
 PetscErrorCode blockJacobiCg(Mat A, const std::vector<Vec> &b, const std::vector<Vec> &x, PetscReal rtol,
-                             const std::vector<PetscReal> &atol, PetscInt max_it, BlockCgResult *result);
+                             const std::vector<PetscReal> &atol, PetscInt max_it, BlockCgResult *result,
+                             const std::vector<Vec> *diagonal_shift = nullptr);
 
 } // namespace granular_isph

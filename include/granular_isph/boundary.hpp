@@ -57,4 +57,15 @@ inline double noSlipFactor(const double *x_a, const double *x_b, const double *n
   return beta < beta_max ? beta : beta_max;
 }
 
+// The part of u tangential to the face of wall particle B, (I - n_B n_B) u: the no-slip wall term acts
+// on this part only. At a no-slip wall du_n/dn = -div_t u_t = 0 for an incompressible flow, so the
+// normal viscous stress vanishes there and a mirror velocity v_B = v_w - (d_B/d_a)(v_a - v_w) is right
+// for the tangential components only; for the normal one it braked a particle approaching the wall by
+// viscosity, which the pressure (the PPE's wall pairs) must do (docs/theory.md 9.1). A wall particle
+// without geometry (n = 0) keeps the whole u.
+inline void tangentialPart(const double *n_b, const double *u, double *out) {
+  const double un = n_b[0] * u[0] + n_b[1] * u[1] + n_b[2] * u[2];
+  for (int k = 0; k < 3; ++k) out[k] = u[k] - un * n_b[k];
+}
+
 } // namespace granular_isph

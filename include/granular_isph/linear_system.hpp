@@ -115,6 +115,10 @@ public:
   // null: unknown (the preconditioner is rebuilt).
   PetscErrorCode setOperator(Mat A, bool constant_null_space,
                              const std::vector<PetscInt> *rows_before = nullptr);
+  // Iterates with A from now on but keeps the preconditioner of the last setOperator (A has its size
+  // and rows; the viscous components differ from the matrix the preconditioner was built for only on
+  // the diagonal). Not for a Jacobi-margin operator: solveJacobiBlock takes the diagonal shift itself.
+  PetscErrorCode swapOperator(Mat A);
   // Whether the last setOperator built a new preconditioner (always true without reuse).
   bool rebuiltPreconditioner() const { return rebuilt_; }
   // The absolute residual a solve accepts for a solution of size |reference| (see solve): rtol s
@@ -130,10 +134,12 @@ public:
                        double operator_scale = -1.0);
   // For an operator the margin rule gave Jacobi (usingJacobi()): solves A x_c = b_c for every column
   // together (blockJacobiCg: one pass over A per iteration for all columns), each column to the test
-  // solve() would apply to it alone (reference[c], operator_scale). No null space.
+  // solve() would apply to it alone (reference[c], operator_scale). No null space. diagonal_shift (may
+  // be null, else one vector a column): column c's operator is A + diag(diagonal_shift[c]).
   PetscErrorCode solveJacobiBlock(const std::vector<Vec> &b, const std::vector<Vec> &x,
                                   const std::vector<Vec> &reference, const char *system, long long step,
-                                  std::vector<SolveReport> *reports, double operator_scale);
+                                  std::vector<SolveReport> *reports, double operator_scale,
+                                  const std::vector<Vec> *diagonal_shift = nullptr);
   KSP ksp() const { return ksp_; }
 
 private:

@@ -6,7 +6,9 @@
 // weight) and, for wall neighbours, the no-slip factor beta_ij on the diagonal (free slip drops wall pairs).
 // Rows are scaled by V_i, so the matrix is symmetric and an M-matrix (positive diagonal, non-positive
 // off-diagonal, diagonally dominant): the implicit step is unconditionally stable. One matrix serves every
-// velocity component: the preconditioner is built once and reused for the 2 or 3 solves. KSP prefix visc_
+// velocity component but its diagonal: the wall term acts on the tangential velocity only, so each
+// component has its own wall diagonal; the preconditioner is built once from their mean and reused for
+// the 2 or 3 solves. KSP prefix visc_
 // (default CG + BoomerAMG, warm start from v^n).
 //
 // With a varying viscosity and -viscous_stress full the operator is div(2 nu D') instead
@@ -58,7 +60,8 @@ private:
                                 double skip_below, ViscousReport *report);
   MPI_Comm comm_ = MPI_COMM_NULL;
   LinearSolver solver_;
-  Mat A_ = nullptr;
+  Mat A_ = nullptr;           // the mean wall diagonal (the preconditioner's matrix)
+  Mat A_component_ = nullptr; // A_ with one component's diagonal (BoomerAMG path: one solve a component)
   LinearSolver coupled_solver_;
   Mat coupled_ = nullptr;
   bool coupled_ready_ = false;
@@ -70,7 +73,17 @@ private:
 // so that it balances the fluid's momentum exactly [N; N/m in 2D]. Zero with free slip.
 void viscousWallForces(const IsphContext &ctx, double *force);
 
-// Assembles the rows of eq. (8), V_i-scaled, into `rows` and the right-hand sides (3 per row).
-void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std::vector<double> *rhs);
+// Assembles the rows of eq. (8), V_i-scaled, into `rows` and the right-hand sides (3 per row). The
+// no-slip wall term acts on the tangential velocity only, dt a beta (I - n n)(v_i - v_w): per wall pair
+// W = dt a beta (I - n n), component d's matrix takes the diagonal D_d = W_dd + sum_{e != d} |W_de| and
+// the rest (D - W) v goes to the right-hand side with the lagged velocity (velocity_star: v^n or the
+// last Picard iterate). D - W is diagonally dominant, hence positive semi-definite, so the step stays
+// unconditionally stable without an undamped mode (lagging the cross terms alone gave the corner
+// particles of a granular column an amplification near -1); for walls along the axes W is diagonal and
+// D = W: exact, nothing lagged. `rows` carries the mean of the components' diagonals (a symmetric
+// M-matrix, the one the preconditioner is built from); `diagonal_shift` (dim per row, may be null) gets
+// V (D_d - D_mean): component d's operator is the matrix plus that diagonal.
+void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std::vector<double> *rhs,
+                         std::vector<double> *diagonal_shift = nullptr);
 
 } // namespace granular_isph
