@@ -451,20 +451,6 @@ PetscErrorCode LinearSolver::setOperator(Mat A, bool constant_null_space,
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode LinearSolver::swapOperator(Mat A) {
-  PetscFunctionBeginUser;
-  PetscCheck(!jacobi_, PetscObjectComm(reinterpret_cast<PetscObject>(ksp_)), PETSC_ERR_ORDER,
-             "swapOperator: not for an operator the Jacobi margin rule gave Jacobi");
-  Mat P;
-  PetscCall(KSPGetOperators(ksp_, nullptr, &P));
-  // the same P object, unchanged: PCSetUp does not rebuild the preconditioner (a reused one, a shell,
-  // ignores the operators anyway)
-  PetscCall(KSPSetOperators(ksp_, A, P));
-  op_ = A;
-  op_norm_ = -1.0;
-  PetscFunctionReturn(0);
-}
-
 PetscErrorCode LinearSolver::destroyInner() {
   PetscFunctionBeginUser;
   local_perm_.clear();

@@ -10,8 +10,13 @@
 namespace granular_isph {
 
 ViscousSolver::~ViscousSolver() {
-  for (Mat *m : {&A_, &A_component_, &coupled_})
+  for (Mat *m : {&A_, &component_matrix_[0], &component_matrix_[1], &coupled_})
     if (*m) MatDestroy(m);
+}
+
+void ViscousSolver::setReuse(PetscInt max_operators, double growth) {
+  solver_.setReuse(max_operators, growth);
+  for (LinearSolver &s : component_solver_) s.setReuse(max_operators, growth);
 }
 
 PetscErrorCode ViscousSolver::setUp(MPI_Comm comm, bool coupled, PcMatrix pc_matrix, double pc_threshold,
@@ -21,6 +26,11 @@ PetscErrorCode ViscousSolver::setUp(MPI_Comm comm, bool coupled, PcMatrix pc_mat
   PetscCall(solver_.setUp(comm, "visc_", KSPCG, kDefaultRtol));
   solver_.setPcMatrix(pc_matrix, pc_threshold);
   solver_.setJacobiMargin(jacobi_margin);
+  for (LinearSolver &s : component_solver_) {
+    // the margin rule is solver_'s: its Jacobi operators are solved in one block for all components
+    PetscCall(s.setUp(comm, "visc_", KSPCG, kDefaultRtol));
+    s.setPcMatrix(pc_matrix, pc_threshold);
+  }
   if (coupled) {
     // the full-stress term makes the matrix non-symmetric
     PetscCall(coupled_solver_.setUp(comm, "visc_", KSPGMRES, kDefaultRtol));
@@ -95,14 +105,12 @@ void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std
         }
       }
     }
-    // the matrix of the preconditioner: the mean of the components' diagonals
-    double mean_wall = 0.0;
-    for (int d = 0; d < dim; ++d) mean_wall += implicit[d] / dim;
-    rows->add(static_cast<PetscInt>(row[i]), V * (diag + mean_wall));
+    // the matrix is component 0's; the others differ from it on the diagonal only
+    rows->add(static_cast<PetscInt>(row[i]), V * (diag + implicit[0]));
     rows->endRow();
     const double *grad_p = &ctx.old_pressure_gradient[3 * k];
     for (int d = 0; d < dim; ++d) {
-      if (diagonal_shift) (*diagonal_shift)[dim * k + d] = V * (implicit[d] - mean_wall);
+      if (diagonal_shift) (*diagonal_shift)[dim * k + d] = V * (implicit[d] - implicit[0]);
       // the rest, (D - W) v, with the lagged velocity
       double cross = implicit[d] * lagged[3 * i + d];
       for (int b = 0; b < dim; ++b) cross -= wall[d][b] * lagged[3 * i + b];
@@ -205,6 +213,7 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
   } else {
     if (A_) PetscCall(MatDestroy(&A_));
     PetscCall(assembleMatrix(comm_, rows, &A_));
+    ++pattern_;
   }
   // a Picard iteration keeps the rows of the last call
   std::vector<PetscInt> same_rows;
@@ -217,7 +226,7 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
       same_pattern ? &same_rows : (ctx.rows_before.empty() ? nullptr : &ctx.rows_before);
   PetscCall(solver_.setOperator(A_, false, rows_before));
   const int dim = ctx.config->dim;
-  // component d's operator is A_d = A_ + diag(s_d), s_d = D_d - D_mean (assembleViscousRows)
+  // component d's operator is A_d = A_ + diag(s_d), s_d = D_d - D_0 (assembleViscousRows; s_0 = 0)
   std::vector<Vec> b(dim), x(dim), s_d(dim);
   Vec residual;
   PetscCall(MatCreateVecs(A_, &residual, nullptr));
@@ -272,6 +281,8 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
   if (solve && solver_.usingJacobi()) {
     // all components in one block Jacobi-CG: one pass over A_ per iteration instead of one per
     // component, each component's own diagonal added to the product and to its Jacobi preconditioner
+    // (the margin rule judged A_ = A_0: the components' rows differ only at walls, where the wall term
+    // adds to the margin, so the smallest margin, of the interior rows, is the same for all)
     std::vector<Vec> reference(dim);
     for (int d = 0; d < dim; ++d) {
       PetscCall(VecDuplicate(residual, &reference[d]));
@@ -291,27 +302,33 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
     }
   }
   if (solve && !solver_.usingJacobi()) {
-    // one solve per component with its own operator A_d, preconditioned by what was built from A_
-    if (same_pattern && A_component_) {
-      PetscCall(MatCopy(A_, A_component_, SAME_NONZERO_PATTERN));
-    } else {
-      if (A_component_) PetscCall(MatDestroy(&A_component_));
-      PetscCall(MatDuplicate(A_, MAT_COPY_VALUES, &A_component_));
-    }
-    Vec mean_diagonal;
-    PetscCall(VecDuplicate(residual, &mean_diagonal));
-    PetscCall(MatGetDiagonal(A_, mean_diagonal));
+    // one solve per component, each with its own operator A_d and preconditioner: built from A_0 for
+    // all, the normal component's solve at a wall took twice the iterations (the column collapse)
     for (int d = 0; d < dim; ++d) {
-      PetscCall(VecWAXPY(residual, 1.0, mean_diagonal, s_d[d]));
-      PetscCall(MatDiagonalSet(A_component_, residual, INSERT_VALUES));
-      PetscCall(solver_.swapOperator(A_component_));
+      LinearSolver &solver = d == 0 ? solver_ : component_solver_[d - 1];
+      if (d > 0) {
+        Mat &A_d = component_matrix_[d - 1];
+        if (same_pattern && A_d) {
+          PetscCall(MatCopy(A_, A_d, SAME_NONZERO_PATTERN));
+        } else {
+          if (A_d) PetscCall(MatDestroy(&A_d));
+          PetscCall(MatDuplicate(A_, MAT_COPY_VALUES, &A_d));
+        }
+        PetscCall(MatGetDiagonal(A_, residual));
+        PetscCall(VecAXPY(residual, 1.0, s_d[d]));
+        PetscCall(MatDiagonalSet(A_d, residual, INSERT_VALUES));
+        // rows_before is valid for this solver only when its last operator had the rows of the last
+        // predict (it was not skipped by a block Jacobi solve or an accepted guess since)
+        const bool in_sync = component_pattern_ == (same_pattern ? pattern_ : pattern_ - 1);
+        PetscCall(solver.setOperator(A_d, false, in_sync ? rows_before : nullptr));
+      }
       // size of the solution: |v^n| plus the velocity gravity gives in one step
       PetscCall(VecCopy(x[d], residual));
       PetscCall(VecShift(residual, vref));
       SolveReport r;
       // A = V (I + dt nu K) with K a Laplacian: a smooth velocity sees A ~ V. |A|_inf would be far too
       // large where the viscosity is high and let the solve stop before the Picard residual is met
-      PetscCall(solver_.solve(b[d], x[d], residual, "visc", ctx.step, &r, ctx.volume));
+      PetscCall(solver.solve(b[d], x[d], residual, "visc", ctx.step, &r, ctx.volume));
       report->iterations += r.iterations;
       report->residual = std::max(report->residual, r.residual);
       const PetscScalar *sol;
@@ -319,7 +336,7 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
       for (PetscInt k = 0; k < nlocal; ++k) vs[3 * ctx.fluid[k] + d] = sol[k];
       PetscCall(VecRestoreArrayRead(x[d], &sol));
     }
-    PetscCall(VecDestroy(&mean_diagonal));
+    component_pattern_ = pattern_;
   }
   for (int d = 0; d < dim; ++d)
     for (Vec *vec : {&b[d], &x[d], &s_d[d]}) PetscCall(VecDestroy(vec));

@@ -115,10 +115,6 @@ public:
   // null: unknown (the preconditioner is rebuilt).
   PetscErrorCode setOperator(Mat A, bool constant_null_space,
                              const std::vector<PetscInt> *rows_before = nullptr);
-  // Iterates with A from now on but keeps the preconditioner of the last setOperator (A has its size
-  // and rows; the viscous components differ from the matrix the preconditioner was built for only on
-  // the diagonal). Not for a Jacobi-margin operator: solveJacobiBlock takes the diagonal shift itself.
-  PetscErrorCode swapOperator(Mat A);
   // Whether the last setOperator built a new preconditioner (always true without reuse).
   bool rebuiltPreconditioner() const { return rebuilt_; }
   // The absolute residual a solve accepts for a solution of size |reference| (see solve): rtol s

@@ -5,10 +5,11 @@
 // with a_ij = nu_ij c_ij >= 0 (nu_ij the pair viscosity, IsphContext::pairNu) (c_ij the Morris Laplacian
 // weight) and, for wall neighbours, the no-slip factor beta_ij on the diagonal (free slip drops wall pairs).
 // Rows are scaled by V_i, so the matrix is symmetric and an M-matrix (positive diagonal, non-positive
-// off-diagonal, diagonally dominant): the implicit step is unconditionally stable. One matrix serves every
-// velocity component but its diagonal: the wall term acts on the tangential velocity only, so each
-// component has its own wall diagonal; the preconditioner is built once from their mean and reused for
-// the 2 or 3 solves. KSP prefix visc_
+// off-diagonal, diagonally dominant): the implicit step is unconditionally stable. The wall term acts on
+// the tangential velocity only, so the components' matrices differ on the diagonal of the wall rows
+// (assembleViscousRows): with Jacobi (the margin rule) all components are solved in one block
+// Jacobi-CG, each with its own diagonal; with BoomerAMG each component has its own preconditioner,
+// reused over steps. KSP prefix visc_
 // (default CG + BoomerAMG, warm start from v^n).
 //
 // With a varying viscosity and -viscous_stress full the operator is div(2 nu D') instead
@@ -49,6 +50,8 @@ public:
   // The matrix of the last implicit predict (for tests); owned by the solver.
   Mat matrix() const { return A_; }
   LinearSolver &linearSolver() { return solver_; }
+  // Preconditioner reuse (LinearSolver::setReuse) for every component's solver.
+  void setReuse(PetscInt max_operators, double growth);
   // Adds to `force` the viscous force on each wall particle in the last predict (viscousWallForces,
   // plus the full-stress term when it was used).
   void wallForces(const IsphContext &ctx, double *force) const;
@@ -60,8 +63,12 @@ private:
                                 double skip_below, ViscousReport *report);
   MPI_Comm comm_ = MPI_COMM_NULL;
   LinearSolver solver_;
-  Mat A_ = nullptr;           // the mean wall diagonal (the preconditioner's matrix)
-  Mat A_component_ = nullptr; // A_ with one component's diagonal (BoomerAMG path: one solve a component)
+  Mat A_ = nullptr; // component 0's operator (the others: A_ plus their diagonal shift)
+  // BoomerAMG path: components 1 and 2 with their own operator and preconditioner (reused like
+  // solver_'s); pattern_ counts A_'s patterns, component_pattern_ is the one they last saw
+  LinearSolver component_solver_[2];
+  Mat component_matrix_[2] = {nullptr, nullptr};
+  long long pattern_ = 0, component_pattern_ = -1;
   LinearSolver coupled_solver_;
   Mat coupled_ = nullptr;
   bool coupled_ready_ = false;
@@ -80,9 +87,9 @@ void viscousWallForces(const IsphContext &ctx, double *force);
 // last Picard iterate). D - W is diagonally dominant, hence positive semi-definite, so the step stays
 // unconditionally stable without an undamped mode (lagging the cross terms alone gave the corner
 // particles of a granular column an amplification near -1); for walls along the axes W is diagonal and
-// D = W: exact, nothing lagged. `rows` carries the mean of the components' diagonals (a symmetric
-// M-matrix, the one the preconditioner is built from); `diagonal_shift` (dim per row, may be null) gets
-// V (D_d - D_mean): component d's operator is the matrix plus that diagonal.
+// D = W: exact, nothing lagged. `rows` carries component 0's diagonal (a symmetric M-matrix, as is every
+// component's); `diagonal_shift` (dim per row, may be null) gets V (D_d - D_0): component d's operator
+// is the matrix plus that diagonal.
 void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std::vector<double> *rhs,
                          std::vector<double> *diagonal_shift = nullptr);
 
