@@ -115,6 +115,71 @@ TEST_P(IsphMatrices, ViscousMatrixIsASymmetricMMatrixAndPpeHasConstantNullSpace)
         GetParam(), worst_margin, worst_ppe_sum);
 }
 
+// The no-slip wall term acts on the tangential velocity only (docs/theory.md 9.1): in the channel,
+// whose walls are normal to y, the y rows of the particles next to a wall lose the wall diagonal (their
+// shift against the x rows is -V dt sum a beta < 0), the tangential x (and z) rows keep it, every
+// component's operator A + diag(s_d) stays an M-matrix, and walls along the axes lag nothing: the
+// right-hand side does not depend on the lagged velocity (velocity_star).
+TEST_P(IsphMatrices, WallTermIsTangentialAndLagsNothingAtAxisWalls) {
+  const int dim = GetParam();
+  Config c = channel(dim);
+  Simulation s(PETSC_COMM_WORLD, c);
+  ASSERT_EQ(s.setUp(), 0);
+  IsphContext ctx;
+  PetscInt nlocal = 0;
+  ASSERT_EQ(s.isphContext(&ctx, &nlocal), 0);
+  ctx.old_pressure_gradient.assign(3 * ctx.fluid.size(), 0.0);
+  const std::int64_t *id = s.store().integer(s.fields().id);
+  double *lagged = s.store().real(s.fields().velocity_star);
+  RowBuffer rows;
+  std::vector<double> rhs[2], shift;
+  for (int pass = 0; pass < 2; ++pass) {
+    for (std::size_t i = 0; i < s.store().numLocal(); ++i)
+      for (int d = 0; d < 3; ++d)
+        lagged[3 * i + d] = std::sin(1.7 * static_cast<double>(id[i]) + d + 5.0 * pass);
+    assembleViscousRows(ctx, c.dt, &rows, &rhs[pass], &shift);
+  }
+  double worst_rhs = 0.0, scale = 0.0;
+  for (std::size_t k = 0; k < rhs[0].size(); ++k) {
+    worst_rhs = std::max(worst_rhs, std::fabs(rhs[0][k] - rhs[1][k]));
+    scale = std::max(scale, std::fabs(rhs[0][k]));
+  }
+  EXPECT_LE(worst_rhs, 1e-14 * scale) << "the right-hand side depends on the lagged velocity";
+  int wall_rows = 0, bad_shift = 0;
+  for (std::size_t k = 0; k < ctx.fluid.size(); ++k) {
+    bad_shift += shift[dim * k] != 0.0 || shift[dim * k + 1] > 0.0 || (dim == 3 && shift[dim * k + 2] != 0.0);
+    wall_rows += shift[dim * k + 1] < 0.0;
+  }
+  EXPECT_EQ(bad_shift, 0);
+  int total_wall_rows = wall_rows;
+  MPI_Allreduce(MPI_IN_PLACE, &total_wall_rows, 1, MPI_INT, MPI_SUM, PETSC_COMM_WORLD);
+  // the two layers of particles within the support of each wall (the third, 3 dx from the first wall
+  // row, sits on the support's edge): 2 x 2 x 30 in 2D, 2 x 2 x 15 x 10 in 3D
+  EXPECT_EQ(total_wall_rows, dim == 2 ? 120 : 600);
+  Mat A;
+  ASSERT_EQ(assembleMatrix(PETSC_COMM_WORLD, rows, &A), 0);
+  for (int d = 0; d < dim; ++d) {
+    Mat Ad;
+    Vec diagonal;
+    ASSERT_EQ(MatDuplicate(A, MAT_COPY_VALUES, &Ad), 0);
+    ASSERT_EQ(MatCreateVecs(A, &diagonal, nullptr), 0);
+    ASSERT_EQ(MatGetDiagonal(A, diagonal), 0);
+    PetscScalar *dd;
+    ASSERT_EQ(VecGetArray(diagonal, &dd), 0);
+    for (PetscInt k = 0; k < nlocal; ++k) dd[k] += shift[dim * k + d];
+    ASSERT_EQ(VecRestoreArray(diagonal, &dd), 0);
+    ASSERT_EQ(MatDiagonalSet(Ad, diagonal, INSERT_VALUES), 0);
+    int bad_sign = 0;
+    double worst_margin = 0.0;
+    mMatrixRows(Ad, &bad_sign, &worst_margin);
+    EXPECT_EQ(bad_sign, 0) << "component " << d;
+    EXPECT_GT(worst_margin, 0.0) << "component " << d;
+    ASSERT_EQ(VecDestroy(&diagonal), 0);
+    ASSERT_EQ(MatDestroy(&Ad), 0);
+  }
+  ASSERT_EQ(MatDestroy(&A), 0);
+}
+
 INSTANTIATE_TEST_SUITE_P(Dimensions, IsphMatrices, ::testing::Values(2, 3));
 
 // Variable viscosity (six decades between neighbours, a function of the particle id so that owners
