@@ -710,7 +710,7 @@ PetscErrorCode LinearSolver::solve(Vec b, Vec x, Vec reference, const char *syst
 PetscErrorCode LinearSolver::solveJacobiBlock(const std::vector<Vec> &b, const std::vector<Vec> &x,
                                               const std::vector<Vec> &reference, const char *system,
                                               long long step, std::vector<SolveReport> *reports,
-                                              double operator_scale) {
+                                              double operator_scale, const std::vector<Vec> *diagonal_shift) {
   PetscFunctionBeginUser;
   PetscCheck(jacobi_, PetscObjectComm(reinterpret_cast<PetscObject>(ksp_)), PETSC_ERR_ORDER,
              "solveJacobiBlock: the operator did not get Jacobi through the margin rule");
@@ -722,7 +722,7 @@ PetscErrorCode LinearSolver::solveJacobiBlock(const std::vector<Vec> &b, const s
   for (std::size_t c = 0; c < b.size(); ++c)
     PetscCall(residualFloor(reference[c], operator_scale, &floor[c]));
   BlockCgResult result;
-  PetscCall(blockJacobiCg(op_, b, x, rtol, floor, maxits, &result));
+  PetscCall(blockJacobiCg(op_, b, x, rtol, floor, maxits, &result, diagonal_shift));
   reports->assign(b.size(), SolveReport{});
   bool finite = true;
   for (std::size_t c = 0; c < b.size(); ++c) {

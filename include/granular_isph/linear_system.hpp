@@ -133,10 +133,12 @@ public:
                        double operator_scale = -1.0);
   // For an operator the margin rule gave Jacobi (usingJacobi()): solves A x_c = b_c for every column
   // together (blockJacobiCg: one pass over A per iteration for all columns), each column to the test
-  // solve() would apply to it alone (reference[c], operator_scale). No null space.
+  // solve() would apply to it alone (reference[c], operator_scale). No null space. diagonal_shift (may
+  // be null, else one vector a column): column c's operator is A + diag(diagonal_shift[c]).
   PetscErrorCode solveJacobiBlock(const std::vector<Vec> &b, const std::vector<Vec> &x,
                                   const std::vector<Vec> &reference, const char *system, long long step,
-                                  std::vector<SolveReport> *reports, double operator_scale);
+                                  std::vector<SolveReport> *reports, double operator_scale,
+                                  const std::vector<Vec> *diagonal_shift = nullptr);
   KSP ksp() const { return ksp_; }
 
 private:
