@@ -72,11 +72,16 @@ std::size_t detectFreeSurface(const Config &c, const NeighborList &pairs, const 
   const double volume = std::pow(c.dx, c.dim);
   std::size_t count = 0;
   for (std::size_t i = 0; i < n; ++i) {
+    // Hysteresis: a particle flagged in the last step stays flagged up to threshold (1 + band). A
+    // particle of a deposit at rest sat at 0.900 rho0, its flag flipped every step, its pressure jumped
+    // between 0 and 34 Pa and kicked its neighbours by 1-4e-3 m/s (docs/theory.md 9.4).
+    const double threshold =
+        c.free_surface_threshold * (flags[i] > 0.5 ? 1.0 + c.free_surface_hysteresis : 1.0);
     flags[i] = 0.0;
     if (kind[i] != kFluid || c.free_surface_method == FreeSurfaceMethod::None) continue;
     bool surface = pairs.end(i) - pairs.begin(i) < sparse;
     if (!surface && c.free_surface_method == FreeSurfaceMethod::Density) {
-      surface = rho[i] < c.free_surface_threshold * c.rho;
+      surface = rho[i] < threshold * c.rho;
     } else if (!surface) {
       double div_r = 0.0;
       for (auto k = pairs.begin(i); k < pairs.end(i); ++k) {
@@ -85,7 +90,7 @@ std::size_t detectFreeSurface(const Config &c, const NeighborList &pairs, const 
         for (int a = 0; a < 3; ++a) r2 += (x[3 * i + a] - x[3 * j + a]) * (x[3 * i + a] - x[3 * j + a]);
         div_r -= volume * pairs.f[k] * r2;
       }
-      surface = div_r < c.free_surface_threshold;
+      surface = div_r < threshold;
     }
     if (surface) {
       flags[i] = 1.0;

@@ -109,7 +109,7 @@ CoreFields registerCoreFields(ParticleStore *store) {
   f.global_row = store->addInt("global_row", kHalo);
   f.wall_normal = store->addReal("wall_normal", 3, kMigrate | kHalo);
   f.wall_depth = store->addReal("wall_depth", 1, kMigrate | kHalo);
-  f.free_surface = store->addReal("free_surface", 1, kHalo | kOutput);
+  f.free_surface = store->addReal("free_surface", 1, kMigrate | kHalo | kOutput); // migrated: hysteresis
   f.velocity_star = store->addReal("velocity_star", 3, kHalo);
   f.surface_normal = store->addReal("surface_normal", 3, kHalo);
   // carried: the next step maps its rows to this step's ones through it (preconditioner reuse)

@@ -134,6 +134,16 @@ PetscErrorCode solverOptionsFromOptions(MPI_Comm comm, Config *c) {
         &c->free_surface_threshold));
     GISPH_INPUT_CHECK(c->free_surface_threshold > 0, "-free_surface_threshold %g: must be > 0",
                       c->free_surface_threshold);
+    PetscCall(
+        readReal(ctx, "-free_surface_hysteresis",
+                 "a particle flagged in the last step stays on the free surface below threshold (1 + this): "
+                 "a particle at the threshold would flip every step [-]",
+                 &c->free_surface_hysteresis));
+    GISPH_INPUT_CHECK(
+        c->free_surface_hysteresis >= 0 && c->free_surface_hysteresis <= 0.05,
+        "-free_surface_hysteresis %g: must be in [0, 0.05] (the second layer of a lattice has 0.98 "
+        "rho0)",
+        c->free_surface_hysteresis);
   }
   PetscCall(readReal(
       ctx, "-shifting_coefficient",

@@ -137,6 +137,7 @@ struct Config {
   double ppe_pc_reuse_growth = 1.5;
   FreeSurfaceMethod free_surface_method = FreeSurfaceMethod::Density;
   double free_surface_threshold = 0.9;
+  double free_surface_hysteresis = 0.02; // a flagged particle stays flagged below threshold (1 + this)
   double shifting_coefficient = 2.0;
   double shifting_max = 0.1;
   double explicit_growth_limit = 10.0;
