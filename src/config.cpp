@@ -267,9 +267,11 @@ PetscErrorCode readOutput(MPI_Comm comm, Config *c) {
   PetscCall(readReal(ctx, "-output_interval", "simulated time between field outputs [s]; 0 = every step",
                      &c->output_interval));
   GISPH_INPUT_CHECK(c->output_interval >= 0, "-output_interval %g: must be >= 0 [s]", c->output_interval);
-  PetscCall(readBool(ctx, "-output_wall_force",
-                     "write wall_force, the viscous force of the fluid on each wall particle [N; N/m in 2D]",
-                     &c->output_wall_force));
+  PetscCall(
+      readBool(ctx, "-output_wall_force",
+               "write wall_force, the viscous force of the fluid on each wall particle, its mean since the "
+               "previous output [N; N/m in 2D]",
+               &c->output_wall_force));
   PetscCall(readReal(ctx, "-checkpoint_interval",
                      "simulated time between checkpoints [s]; 0 = only at the end (checkpoint.h5)",
                      &c->checkpoint_interval));

@@ -35,7 +35,13 @@ Simulation::Simulation(MPI_Comm comm, Config config)
   wall_kernel_sum_ = latticeWallKernelSum(kernel_, config_.dx);
   rheology_ = makeRheologyModel(config_);
   anchor_ = store_.addReal("ppe_anchor", 1, kHalo);
-  if (config_.output_wall_force) wall_force_ = store_.addReal("wall_force", 3, kHalo | kOutput);
+  if (config_.output_wall_force) {
+    // the output field is the mean force since the previous output (the impulse over the interval
+    // divided by its length), so a momentum balance between outputs is exact in time; migrated and
+    // checkpointed, as it accumulates over steps
+    wall_force_ = store_.addReal("wall_force", 3, kMigrate | kOutput);
+    wall_force_step_ = store_.addReal("wall_force_step", 3, kHalo);
+  }
   PetscLogEventRegister("Rheology", PETSC_OBJECT_CLASSID, &rheology_event_);
 }
 
@@ -97,6 +103,8 @@ PetscErrorCode Simulation::setUp() {
   // files are touched only once the scene has passed every check
   output_ = std::make_unique<OutputWriter>(comm_, config_);
   PetscCall(output_->setUp(history, restarting ? clock_.step : -1));
+  last_output_time_ =
+      restarting && !output_->history().empty() ? output_->history().back().time : clock_.time;
   probes_ = std::make_unique<ProbeWriter>(comm_, structureProbeNames(config_));
   PetscCall(probes_->setUp(config_.output_dir, clock_.time, restarting));
   PetscCall(logStartup());
@@ -565,7 +573,7 @@ PetscErrorCode Simulation::observe(bool force_output) {
     PetscCall(probes_->append(clock_.time, forces));
   }
   if (clock_.time >= clock_.next_output - eps || force_output) {
-    PetscCall(output_->writeFields(store_, fields_.kind, fields_.id, clock_.step, clock_.time, clock_.dt));
+    PetscCall(writeFieldsWithMeanWallForce());
     if (config_.output_interval > 0)
       while (clock_.next_output <= clock_.time + eps) clock_.next_output += config_.output_interval;
   }
@@ -596,6 +604,18 @@ PetscErrorCode Simulation::observe(bool force_output) {
     PetscCall(PetscPrintf(comm_, "%s\n", formatProgress(p).c_str()));
   }
   PetscCall(PetscLogStagePop());
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::writeFieldsWithMeanWallForce() {
+  PetscFunctionBeginUser;
+  double *wall = wall_force_ >= 0 ? store_.real(wall_force_) : nullptr;
+  const double elapsed = clock_.time - last_output_time_;
+  if (wall)
+    for (std::size_t k = 0; k < 3 * store_.numOwned(); ++k) wall[k] = elapsed > 0 ? wall[k] / elapsed : 0.0;
+  PetscCall(output_->writeFields(store_, fields_.kind, fields_.id, clock_.step, clock_.time, clock_.dt));
+  if (wall) std::fill(wall, wall + 3 * store_.numLocal(), 0.0);
+  last_output_time_ = clock_.time;
   PetscFunctionReturn(0);
 }
 

@@ -40,7 +40,7 @@ PetscErrorCode Simulation::viscousPredict(IsphContext *ctx, double dt, PetscInt 
     double *nu = store_.real(fields_.viscosity);
     for (std::size_t i : ctx->fluid) nu[i] = config_.nu; // for the output only
     PetscCall(visc_.predict(*ctx, dt, nlocal, false, -1.0, &visc_report_));
-    PetscCall(recordWallForces(*ctx));
+    PetscCall(recordWallForces(*ctx, dt));
     PetscFunctionReturn(0);
   }
   ctx->viscosity = store_.real(fields_.viscosity);
@@ -66,17 +66,20 @@ PetscErrorCode Simulation::viscousPredict(IsphContext *ctx, double dt, PetscInt 
     picard_report_.iterations = static_cast<int>(k + 1);
   }
   visc_report_ = total;
-  PetscCall(recordWallForces(*ctx));
+  PetscCall(recordWallForces(*ctx, dt));
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode Simulation::recordWallForces(const IsphContext &ctx) {
+PetscErrorCode Simulation::recordWallForces(const IsphContext &ctx, double dt) {
   PetscFunctionBeginUser;
   if (wall_force_ < 0) PetscFunctionReturn(0);
-  double *force = store_.real(wall_force_);
+  double *force = store_.real(wall_force_step_);
   std::fill(force, force + 3 * store_.numLocal(), 0.0);
   visc_.wallForces(ctx, force);
-  PetscCall(halo_.scatterAddReal(&store_, wall_force_));
+  PetscCall(halo_.scatterAddReal(&store_, wall_force_step_));
+  // a retried step restores the field with the others, so only the step that passed adds its impulse
+  double *impulse = store_.real(wall_force_);
+  for (std::size_t k = 0; k < 3 * store_.numOwned(); ++k) impulse[k] += dt * force[k];
   PetscFunctionReturn(0);
 }
 

@@ -3,13 +3,13 @@
    and the wall-normal component Fx >= 0 at every row;
  - the sand particle count is the block's 50 x 30 = 1500 at every output (nothing leaves or appears);
  - the momentum balance of tools/flume_momentum.py, probe = M g_x - basal friction - dP_x/dt, holds
-   within 10 % of M g_x at every output time of the window before the impact: from the first output
-   that has a neighbour on each side (central differences, t = 0.02 s) to the last output at which the
+   within 10 % of M g_x over every interval between outputs of the window before the impact (every
+   term its mean over the interval): from the first interval (ending at t = 0.02 s) to the last output at which the
    sand front is still more than one kernel support from the wall face (about 0.48 s at 45 deg; the
    front is at 2.20 m of the 2.30 m at 0.5 s). Before the impact the probe reads 0 and the balance
    checks the weight against the bed friction (the viscous wall forces) and the sand's acceleration;
    the terms it leaves out are the pressure on the back wall in the first 0.1 s and the
-   non-penetration guard (measured: at most 6.8 % anywhere in the window). The impact itself is left
+   non-penetration guard (measured: at most 5.8 % anywhere in the window). The impact itself is left
    out: the wall-impact treatment is being reworked (docs/validation.md), and there the balance is
    known to fail (45 % at t = 0.55-0.6 s, docs/theory.md 10.8). The window must be at least 0.4 s long,
    so the test cannot pass on an empty window.

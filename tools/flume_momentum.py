@@ -3,24 +3,25 @@
 
   /usr/bin/python3 tools/flume_momentum.py OUTPUT_DIR [--csv FILE]
 
-At each output time t (central differences between neighbouring outputs):
-    F_probe(t)  ?=  M g_x - F_friction(t) - dP_x/dt
-with M the sand mass (particles present times the lattice mass rho dx^dim), g_x = g sin(theta) the gravity along the slope,
-F_friction the x-force of the sand on the bed, back wall and side walls through the viscous wall terms
-(output field wall_force of the wall particles, run with -output_wall_force), P_x the sand's momentum
-along the slope, and F_probe the probe force on the end wall (probes/flume_wall.csv, interpolated to
-t). The discrepancy is reported relative to M g_x; it includes what no probe sees: the pressure on
-the back wall before the sand leaves it, the non-penetration guard at walls, particles that left the
-domain. Per metre of width in 2D.
+Over each interval between two outputs (t_{k-1}, t_k], reported at its end t_k:
+    F_probe  ?=  M g_x - F_friction - [P_x(t_k) - P_x(t_{k-1}) + P_out] / (t_k - t_{k-1})
+with M the sand mass (particles present times the lattice mass rho dx^dim; the mean of the two ends),
+g_x = g sin(theta) the gravity along the slope, F_friction the x-force of the sand on the bed, back wall
+and side walls through the viscous wall terms (output field wall_force of the wall particles, run with
+-output_wall_force: the mean force since the previous output), P_x the sand's momentum along the
+slope, P_out the momentum at t_{k-1} of the particles that left the domain by t_k, and F_probe the
+probe force on the end wall (probes/flume_wall.csv, every step) averaged over the interval. Every term
+is a mean over the same interval, so the balance is exact in time; the discrepancy (relative to
+M g_x) is what the terms leave out: the pressure on the back wall before the sand leaves it, the
+non-penetration guard at walls. Per metre of width in 2D.
 
 Also reported: `guard`, the x-force of the non-penetration guard on the walls (steps.csv contact_fx,
-averaged over the same two output intervals as dP/dt): momentum the guard takes from the sand, which
-no pressure probe can see; `struct_visc`, the viscous x-force on the structure (wall_force of the
-structure particles). And, over the window --window T0,T1 (default: the first probe force above 1 % of
-M g_x to the last output), the impulse balance
+averaged over the interval): momentum the guard takes from the sand, which no pressure probe can see;
+`struct_visc`, the viscous x-force on the structure (wall_force of the structure particles). And, over
+the window --window T0,T1 (default: the first probe force above 1 % of M g_x to the last output), the
+impulse balance
     int F_probe dt  ?=  int (M g_x - F_friction) dt - [P_x(T1) - P_x(T0)] - P_out,
-P_out the momentum carried out of the domain by particles that leave it (overtopping), with the
-guard's and the structure's viscous impulse beside it.
+with the guard's and the structure's viscous impulse beside it.
 """
 import argparse
 import csv
@@ -64,15 +65,17 @@ def balance(output_dir):
     guard_x = steps["contact_fx"] if "contact_fx" in steps.dtype.names else np.zeros(len(steps))
     t = np.array([r["time"] for r in rows])
     out = []
-    for k in range(1, len(rows) - 1):
-        dpdt = (rows[k + 1]["momentum"] - rows[k - 1]["momentum"]) / (t[k + 1] - t[k - 1])
-        weight = rows[k]["mass"] * gx
-        f_probe = float(np.interp(t[k], probe["time"], probe["Fx"]))
+    for k in range(1, len(rows)):
+        span = t[k] - t[k - 1]
+        outflow = sum(p for i, p in rows[k - 1]["ids"].items() if i not in rows[k]["ids"])
+        dpdt = (rows[k]["momentum"] - rows[k - 1]["momentum"] + outflow) / span
+        weight = 0.5 * (rows[k]["mass"] + rows[k - 1]["mass"]) * gx
+        f_probe = _span_mean(probe["time"], probe["Fx"], t[k - 1], t[k])
         predicted = weight - rows[k]["friction"] - dpdt
         out.append({"time": t[k], "mass": rows[k]["mass"], "weight_x": weight, "friction_x": rows[k]["friction"],
                     "dPdt_x": dpdt, "probe_x": f_probe, "predicted_x": predicted,
                     "discrepancy": (f_probe - predicted) / weight,
-                    "guard_x": _span_mean(steps["time"], guard_x, t[k - 1], t[k + 1]),
+                    "guard_x": _span_mean(steps["time"], guard_x, t[k - 1], t[k]),
                     "struct_visc_x": rows[k]["struct_visc"]})
     return out
 
@@ -106,8 +109,9 @@ def impulse_window(output_dir, window=None):
     for k in range(k0, k1):
         span = t[k + 1] - t[k]
         gravity += 0.5 * span * (len(outs[k][1]) + len(outs[k + 1][1])) * m0 * gx
-        friction += 0.5 * span * (outs[k][2] + outs[k + 1][2])
-        struct_visc += 0.5 * span * (outs[k][3] + outs[k + 1][3])
+        # wall_force is the mean force over the interval that ends at the output
+        friction += span * outs[k + 1][2]
+        struct_visc += span * outs[k + 1][3]
         outflow += sum(p for i, p in outs[k][1].items() if i not in outs[k + 1][1])
     dP = sum(outs[k1][1].values()) - sum(outs[k0][1].values())
     inside = (probe["time"] > t0) & (probe["time"] <= t1)

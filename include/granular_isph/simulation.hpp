@@ -73,12 +73,14 @@ private:
   // In simulation_viscous.cpp: the predictor with the rheology's viscosity (Picard).
   PetscErrorCode viscousPredict(IsphContext *ctx, double dt, PetscInt nlocal);
   PetscErrorCode updateViscosity(const IsphContext &ctx, const double *velocity);
-  PetscErrorCode recordWallForces(const IsphContext &ctx);
+  PetscErrorCode recordWallForces(const IsphContext &ctx, double dt);
   PetscErrorCode checkExplicitGrowth(const IsphContext &ctx, double dt) const;
   PetscErrorCode initialPressure();
   PetscErrorCode pressureSolve(const IsphContext &ctx, double dt, PetscInt nlocal);
   double chooseDt() const;
   PetscErrorCode observe(bool force_output);
+  // Writes the step's fields; the wall_force field becomes the mean force since the last output.
+  PetscErrorCode writeFieldsWithMeanWallForce();
   PetscErrorCode logStartup() const;
   PetscErrorCode checkOverlaps() const;
   double maxSpeed() const;
@@ -101,7 +103,9 @@ private:
   std::unique_ptr<RheologyModel> rheology_;
   PetscLogEvent rheology_event_ = 0;
   PicardReport picard_report_;
-  int wall_force_ = -1; // field of the viscous force on wall particles (-output_wall_force)
+  int wall_force_ = -1; // field: viscous impulse on wall particles since the last output (-output_wall_force)
+  int wall_force_step_ = -1; // field: the viscous force on wall particles of this step
+  double last_output_time_ = 0.0;
   ViscousReport visc_report_;
   SolveReport ppe_report_;
   std::vector<double> correction_;
