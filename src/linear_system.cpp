@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <string>
 
 namespace granular_isph {
@@ -28,18 +29,21 @@ const LinearSystemEvents &events() {
 } // namespace
 
 void RowBuffer::endRow() {
-  const std::size_t begin = static_cast<std::size_t>(offsets.back()), end = cols.size();
+  std::vector<PetscInt> &cols = row_cols_;
+  std::vector<PetscScalar> &vals = row_vals_;
+  const std::size_t end = cols.size();
   std::size_t descents = 0;
-  for (std::size_t e = begin + 1; e < end; ++e) descents += cols[e - 1] >= cols[e];
+  for (std::size_t e = 1; e < end; ++e) descents += cols[e - 1] >= cols[e];
+  std::size_t out = end;
   if (descents > 0 && descents <= kFewDescents) {
     // Nearly sorted (the neighbour list gives owned columns in ascending order; the diagonal, added
     // last, and ghost columns are out of place): a stable insertion sort costs the row length plus the
     // moves, far less than a general sort.
-    for (std::size_t e = begin + 1; e < end; ++e) {
+    for (std::size_t e = 1; e < end; ++e) {
       const PetscInt c = cols[e];
       const PetscScalar v = vals[e];
       std::size_t k = e;
-      for (; k > begin && cols[k - 1] > c; --k) {
+      for (; k > 0 && cols[k - 1] > c; --k) {
         cols[k] = cols[k - 1];
         vals[k] = vals[k - 1];
       }
@@ -47,9 +51,9 @@ void RowBuffer::endRow() {
       vals[k] = v;
     }
     // repeated columns (equal neighbours through two periodic images), summed in the order added
-    std::size_t out = begin;
-    for (std::size_t e = begin; e < end; ++e) {
-      if (out > begin && cols[out - 1] == cols[e]) {
+    out = 0;
+    for (std::size_t e = 0; e < end; ++e) {
+      if (out > 0 && cols[out - 1] == cols[e]) {
         vals[out - 1] += vals[e];
       } else {
         cols[out] = cols[e];
@@ -57,20 +61,17 @@ void RowBuffer::endRow() {
         ++out;
       }
     }
-    cols.resize(out);
-    vals.resize(out);
   } else if (descents > 0) {
     // sort keys (column, position) packed in one integer: cheap compares, the values follow by position
     scratch_.clear();
-    for (std::size_t e = begin; e < end; ++e)
-      scratch_.push_back((static_cast<std::uint64_t>(cols[e]) << 32) | (e - begin));
+    for (std::size_t e = 0; e < end; ++e) scratch_.push_back((static_cast<std::uint64_t>(cols[e]) << 32) | e);
     std::sort(scratch_.begin(), scratch_.end());
-    values_.assign(vals.begin() + static_cast<std::ptrdiff_t>(begin), vals.end());
-    std::size_t out = begin;
+    values_.assign(vals.begin(), vals.end());
+    out = 0;
     for (const std::uint64_t key : scratch_) {
       const auto c = static_cast<PetscInt>(key >> 32);
       const PetscScalar v = values_[key & 0xffffffffu];
-      if (out > begin && cols[out - 1] == c) {
+      if (out > 0 && cols[out - 1] == c) {
         vals[out - 1] += v;
       } else {
         cols[out] = c;
@@ -78,20 +79,73 @@ void RowBuffer::endRow() {
         ++out;
       }
     }
-    cols.resize(out);
-    vals.resize(out);
   }
-  offsets.push_back(static_cast<PetscInt>(cols.size()));
+  // sorted: the columns below the range, in it, above it
+  std::size_t lo = 0, hi = out;
+  while (lo < out && cols[lo] < first_) ++lo;
+  while (hi > lo && cols[hi - 1] >= end_) --hi;
+  const auto at = [](auto &v, std::size_t e) { return v.begin() + static_cast<std::ptrdiff_t>(e); };
+  oj.insert(oj.end(), cols.begin(), at(cols, lo));
+  oa.insert(oa.end(), vals.begin(), at(vals, lo));
+  const std::size_t d0 = dj.size();
+  dj.insert(dj.end(), at(cols, lo), at(cols, hi));
+  da.insert(da.end(), at(vals, lo), at(vals, hi));
+  for (std::size_t e = d0; e < dj.size(); ++e) dj[e] -= first_;
+  oj.insert(oj.end(), at(cols, hi), at(cols, out));
+  oa.insert(oa.end(), at(vals, hi), at(vals, out));
+  di.push_back(static_cast<PetscInt>(dj.size()));
+  oi.push_back(static_cast<PetscInt>(oj.size()));
+  cols.clear();
+  vals.clear();
+}
+
+void RowBuffer::row(PetscInt k, std::vector<PetscInt> *cols, std::vector<PetscScalar> *vals) const {
+  cols->clear();
+  vals->clear();
+  PetscInt d = di[k], o = oi[k];
+  // merge the two sorted blocks: off-diagonal columns below the range come first
+  while (d < di[k + 1] || o < oi[k + 1]) {
+    const bool take_o = o < oi[k + 1] && (d == di[k + 1] || oj[o] < dj[d] + first_);
+    cols->push_back(take_o ? oj[o] : dj[d] + first_);
+    vals->push_back(take_o ? oa[o++] : da[d++]);
+  }
 }
 
 namespace {
-// CSR arrays handed to PETSc without a copy; they live as long as the matrix (freed by its container).
+// CSR arrays handed to PETSc without a copy; they live as long as the matrix. A destroyed matrix's
+// arrays are kept, emptied, for the next one: a step's matrices are some 100 MB at 400k particles, and
+// fresh allocations of that size come from the kernel as new pages, zeroed on first touch (5-6 % of a
+// run, kernel clear_page, in perf).
 struct CsrArrays {
   std::vector<PetscInt> di, dj, oi, oj;
   std::vector<PetscScalar> da, oa;
 };
+std::vector<std::unique_ptr<CsrArrays>> &sparePool() {
+  static std::vector<std::unique_ptr<CsrArrays>> pool;
+  return pool;
+}
+// A spare set for about `entries` entries: the smallest that holds them, else the largest. The buffer
+// that hands its rows to a matrix gets the spare set in exchange and fills it next step; a set too
+// small for it would be reallocated (new pages again), and the visc, PPE and nearest-pair matrices
+// differ in size.
+CsrArrays *takeCsrArrays(std::size_t entries) {
+  auto &pool = sparePool();
+  if (pool.empty()) return new CsrArrays;
+  std::size_t best = 0;
+  for (std::size_t k = 1; k < pool.size(); ++k) {
+    const std::size_t c = pool[k]->dj.capacity(), b = pool[best]->dj.capacity();
+    best =
+        (c >= entries) != (b >= entries) ? (c >= entries ? k : best) : ((c < b) == (b >= entries) ? k : best);
+  }
+  CsrArrays *csr = pool[best].release();
+  pool.erase(pool.begin() + static_cast<std::ptrdiff_t>(best));
+  return csr;
+}
 PetscErrorCode destroyCsrArrays(void *p) {
-  delete static_cast<CsrArrays *>(p);
+  auto *csr = static_cast<CsrArrays *>(p);
+  for (auto *v : {&csr->di, &csr->dj, &csr->oi, &csr->oj}) v->clear();
+  for (auto *v : {&csr->da, &csr->oa}) v->clear();
+  sparePool().emplace_back(csr);
   return 0;
 }
 
@@ -121,39 +175,52 @@ PetscErrorCode matrixFromCsr(MPI_Comm comm, PetscInt n, CsrArrays *csr, Mat *A) 
 }
 } // namespace
 
-PetscErrorCode assembleMatrix(MPI_Comm comm, const RowBuffer &rows, Mat *A) {
+PetscErrorCode assembleMatrix(MPI_Comm comm, RowBuffer *rows, Mat *A) {
   PetscFunctionBeginUser;
   PetscCall(PetscLogEventBegin(events().assemble, 0, 0, 0, 0));
-  const PetscInt n = rows.numRows();
+  const PetscInt n = rows->numRows();
   PetscInt rstart = 0;
   PetscCallMPI(MPI_Exscan(&n, &rstart, 1, MPIU_INT, MPI_SUM, comm));
   int rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   if (rank == 0) rstart = 0;
   const PetscInt rend = rstart + n;
-  // The rows are sorted and unique (endRow), so they are already the CSR arrays of the diagonal block
-  // (local columns) and the off-diagonal block (global columns): PETSc takes them as they are, without
-  // the per-entry search of MatSetValues (which was about 15 % of a step).
-  auto *csr = new CsrArrays;
-  const std::size_t nnz = rows.cols.size();
-  csr->di.resize(n + 1);
-  csr->oi.resize(n + 1);
-  csr->dj.reserve(nnz);
-  csr->da.reserve(nnz);
-  csr->di[0] = csr->oi[0] = 0;
-  for (PetscInt k = 0; k < n; ++k) {
-    for (PetscInt e = rows.offsets[k]; e < rows.offsets[k + 1]; ++e) {
-      const PetscInt c = rows.cols[e];
-      if (c >= rstart && c < rend) {
-        csr->dj.push_back(c - rstart);
-        csr->da.push_back(rows.vals[e]);
-      } else {
-        csr->oj.push_back(c);
-        csr->oa.push_back(rows.vals[e]);
+  CsrArrays *csr = takeCsrArrays(rows->dj.size());
+  int size;
+  PetscCallMPI(MPI_Comm_size(comm, &size));
+  // The rows are sorted and unique (endRow). Split on this rank's rows, they are the matrix's arrays:
+  // PETSc takes them as they are (without the per-entry search of MatSetValues, which was about 15 % of
+  // a step), and the buffer gets the spare arrays in exchange. On one rank every column is local.
+  const bool split_here = n == 0 || (rows->firstColumn() == rstart &&
+                                     (rows->endColumn() == rend || (size == 1 && rows->oj.empty())));
+  if (split_here) {
+    std::swap(csr->di, rows->di);
+    std::swap(csr->dj, rows->dj);
+    std::swap(csr->da, rows->da);
+    std::swap(csr->oi, rows->oi);
+    std::swap(csr->oj, rows->oj);
+    std::swap(csr->oa, rows->oa);
+    rows->clear();
+  } else {
+    csr->di.assign(1, 0);
+    csr->oi.assign(1, 0);
+    std::vector<PetscInt> cols;
+    std::vector<PetscScalar> vals;
+    for (PetscInt k = 0; k < n; ++k) {
+      rows->row(k, &cols, &vals);
+      for (std::size_t e = 0; e < cols.size(); ++e) {
+        const PetscInt c = cols[e];
+        if (c >= rstart && c < rend) {
+          csr->dj.push_back(c - rstart);
+          csr->da.push_back(vals[e]);
+        } else {
+          csr->oj.push_back(c);
+          csr->oa.push_back(vals[e]);
+        }
       }
+      csr->di.push_back(static_cast<PetscInt>(csr->dj.size()));
+      csr->oi.push_back(static_cast<PetscInt>(csr->oj.size()));
     }
-    csr->di[k + 1] = static_cast<PetscInt>(csr->dj.size());
-    csr->oi[k + 1] = static_cast<PetscInt>(csr->oj.size());
   }
   PetscCall(matrixFromCsr(comm, n, csr, A));
   PetscCall(PetscLogEventEnd(events().assemble, 0, 0, 0, 0));
@@ -249,7 +316,7 @@ PetscErrorCode nearestPairMatrix(Mat A, double threshold, Mat *P) {
   PetscCall(getCsr(A, &v));
   std::vector<PetscReal> m, m_ghost;
   PetscCall(rowMaxima(A, v, &m, &m_ghost));
-  auto *csr = new CsrArrays;
+  CsrArrays *csr = takeCsrArrays(0);
   csr->di.resize(v.n + 1);
   csr->oi.resize(v.n + 1);
   csr->di[0] = csr->oi[0] = 0;
@@ -323,9 +390,12 @@ PetscErrorCode updateMatrixValues(const RowBuffer &rows, Mat A) {
   PetscCheck(rend - rstart == rows.numRows(), PETSC_COMM_SELF, PETSC_ERR_ARG_SIZ,
              "updateMatrixValues: %d rows for a matrix of %d local rows", static_cast<int>(rows.numRows()),
              static_cast<int>(rend - rstart));
+  std::vector<PetscInt> cols;
+  std::vector<PetscScalar> vals;
   for (PetscInt k = 0; k < rows.numRows(); ++k) {
-    const PetscInt row = rstart + k, begin = rows.offsets[k];
-    PetscCall(MatSetValues(A, 1, &row, rows.offsets[k + 1] - begin, &rows.cols[begin], &rows.vals[begin],
+    const PetscInt row = rstart + k;
+    rows.row(k, &cols, &vals);
+    PetscCall(MatSetValues(A, 1, &row, static_cast<PetscInt>(cols.size()), cols.data(), vals.data(),
                            INSERT_VALUES));
   }
   PetscCall(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));

@@ -20,6 +20,24 @@ const LogStages &logStages() {
   return stages;
 }
 
+const StepEvents &stepEvents() {
+  static StepEvents e = [] {
+    StepEvents v;
+    PetscClassId id;
+    PetscClassIdRegister("granular_isph step", &id);
+    PetscLogEventRegister("StepContext", id, &v.context);
+    PetscLogEventRegister("OldPressureGrad", id, &v.old_gradient);
+    PetscLogEventRegister("ViscRows", id, &v.visc_rows);
+    PetscLogEventRegister("PpeRows", id, &v.ppe_rows);
+    PetscLogEventRegister("CorrectVelocity", id, &v.correct);
+    PetscLogEventRegister("WallContact", id, &v.contact);
+    PetscLogEventRegister("WallPressure", id, &v.wall_pressure);
+    PetscLogEventRegister("Shifting", id, &v.shifting);
+    return v;
+  }();
+  return e;
+}
+
 std::string formatDuration(double seconds) {
   if (!std::isfinite(seconds) || seconds < 0) return "?";
   const long s = std::lround(seconds);

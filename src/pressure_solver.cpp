@@ -1,5 +1,6 @@
 #include "granular_isph/pressure_solver.hpp"
 
+#include "granular_isph/logging.hpp"
 #include "granular_isph/operators.hpp"
 
 #include <algorithm>
@@ -43,6 +44,8 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
   const double V = ctx.volume, rho0 = c.rho, alpha = c.ppe_density_relaxation;
   rows->clear();
   rows->reserve(ctx.fluid.size(), p.j.size());
+  const PetscInt first = ctx.fluid.empty() ? 0 : static_cast<PetscInt>(row[ctx.fluid[0]]);
+  rows->setColumnRange(first, first + static_cast<PetscInt>(ctx.fluid.size()));
   rhs->assign(ctx.fluid.size(), 0.0);
   // per pair of the current particle: x_ij, c_ij and L_i grad W_ij, computed once for both passes
   struct PairTerms {
@@ -107,15 +110,16 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
 PetscErrorCode PressureSolver::solve(const IsphContext &ctx, double dt, PetscInt nlocal,
                                      std::int64_t surface_total, SolveReport *report) {
   PetscFunctionBeginUser;
-  RowBuffer rows;
   std::vector<double> rhs;
   // Without a free surface every support is full (walls fill them) and the correction has nothing to
   // do; leaving it out keeps the singular pure-Neumann matrix symmetric, so removing the constant from
   // the right-hand side makes it consistent.
   const bool consistent = ctx.config->ppe_laplacian == PpeLaplacian::Consistent && surface_total > 0;
-  assemblePressureRows(ctx, dt, consistent, &rows, &rhs);
+  PetscCall(PetscLogEventBegin(stepEvents().ppe_rows, 0, 0, 0, 0));
+  assemblePressureRows(ctx, dt, consistent, &rows_, &rhs);
+  PetscCall(PetscLogEventEnd(stepEvents().ppe_rows, 0, 0, 0, 0));
   if (A_) PetscCall(MatDestroy(&A_));
-  PetscCall(assembleMatrix(comm_, rows, &A_));
+  PetscCall(assembleMatrix(comm_, &rows_, &A_));
   // Without a free surface the matrix is symmetric and singular: CG handles the consistent singular
   // system, while GMRES broke down there (Poiseuille, nu 1e-2, dt 1e-2); the user's -ppe_ksp_type wins.
   if (!user_ksp_type_ && ctx.config->ppe_laplacian == PpeLaplacian::Consistent)

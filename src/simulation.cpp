@@ -304,6 +304,7 @@ double Simulation::chooseDt() const {
 
 PetscErrorCode Simulation::isphContext(IsphContext *ctx, PetscInt *nlocal) {
   PetscFunctionBeginUser;
+  PetscCall(PetscLogEventBegin(stepEvents().context, 0, 0, 0, 0));
   ctx->config = &config_;
   ctx->store = &store_;
   ctx->f = &fields_;
@@ -334,6 +335,7 @@ PetscErrorCode Simulation::isphContext(IsphContext *ctx, PetscInt *nlocal) {
   std::size_t singular = 0;
   correctionMatrices(op, &correction_, &singular);
   ctx->L = correction_.data();
+  PetscCall(PetscLogEventEnd(stepEvents().context, 0, 0, 0, 0));
   PetscFunctionReturn(0);
 }
 
@@ -408,23 +410,33 @@ PetscErrorCode Simulation::isphStep(double dt) {
   IsphContext ctx;
   PetscInt nlocal = 0;
   PetscCall(isphContext(&ctx, &nlocal));
+  PetscCall(PetscLogEventBegin(stepEvents().old_gradient, 0, 0, 0, 0));
   oldPressureGradient(&ctx);
+  PetscCall(PetscLogEventEnd(stepEvents().old_gradient, 0, 0, 0, 0));
   // 1a. viscous predictor
   PetscCall(viscousPredict(&ctx, dt, nlocal));
   if (config_.viscosity_scheme == ViscosityScheme::Explicit) PetscCall(checkExplicitGrowth(ctx, dt));
   // 1b. pressure Poisson equation for p^{n+1} from v^ = v* + dt grad p^n / rho0, and projection
   removeOldPressureGradient(ctx, dt);
   PetscCall(pressureSolve(ctx, dt, nlocal));
+  PetscCall(PetscLogEventBegin(stepEvents().correct, 0, 0, 0, 0));
   correctVelocity(ctx, dt);
+  PetscCall(PetscLogEventEnd(stepEvents().correct, 0, 0, 0, 0));
   double contact[4] = {0.0, 0.0, 0.0, 0.0}; // impulse on the walls, then the particle count
+  PetscCall(PetscLogEventBegin(stepEvents().contact, 0, 0, 0, 0));
   contact[3] = static_cast<double>(enforceWallContact(ctx, contact));
+  PetscCall(PetscLogEventEnd(stepEvents().contact, 0, 0, 0, 0));
   PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, contact, 4, MPI_DOUBLE, MPI_SUM, comm_));
   contact_particles_ = static_cast<std::int64_t>(contact[3]);
   for (int a = 0; a < 3; ++a) contact_force_[a] = contact[a] / dt;
+  PetscCall(PetscLogEventBegin(stepEvents().wall_pressure, 0, 0, 0, 0));
   interpolateWallPressure(ctx);
+  PetscCall(PetscLogEventEnd(stepEvents().wall_pressure, 0, 0, 0, 0));
   // 1c. positions, with particle shifting
   std::vector<double> shift;
+  PetscCall(PetscLogEventBegin(stepEvents().shifting, 0, 0, 0, 0));
   if (config_.shifting_coefficient > 0) shiftParticles(ctx, dt, &shift);
+  PetscCall(PetscLogEventEnd(stepEvents().shifting, 0, 0, 0, 0));
   double *x = store_.real(fields_.position);
   const double *v = store_.real(fields_.velocity);
   for (std::size_t i : ctx.fluid)

@@ -2,6 +2,7 @@
 
 #include "granular_isph/boundary.hpp"
 #include "granular_isph/errors.hpp"
+#include "granular_isph/logging.hpp"
 #include "granular_isph/viscous_stress.hpp"
 
 #include <algorithm>
@@ -62,6 +63,8 @@ void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std
   const double V = ctx.volume;
   rows->clear();
   rows->reserve(ctx.fluid.size(), p.j.size());
+  const PetscInt first = ctx.fluid.empty() ? 0 : static_cast<PetscInt>(row[ctx.fluid[0]]);
+  rows->setColumnRange(first, first + static_cast<PetscInt>(ctx.fluid.size()));
   rhs->assign(3 * ctx.fluid.size(), 0.0);
   for (std::size_t k = 0; k < ctx.fluid.size(); ++k) {
     const std::size_t i = ctx.fluid[k];
@@ -169,15 +172,16 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
     PetscFunctionReturn(0);
   }
   grad_nu_.clear();
-  RowBuffer rows;
   std::vector<double> rhs;
-  assembleViscousRows(ctx, dt, &rows, &rhs);
+  PetscCall(PetscLogEventBegin(stepEvents().visc_rows, 0, 0, 0, 0));
+  assembleViscousRows(ctx, dt, &rows_, &rhs);
+  PetscCall(PetscLogEventEnd(stepEvents().visc_rows, 0, 0, 0, 0));
   if (same_pattern && A_) {
     // a Picard iteration: the pairs are those of the last call, only the values change
-    PetscCall(updateMatrixValues(rows, A_));
+    PetscCall(updateMatrixValues(rows_, A_));
   } else {
     if (A_) PetscCall(MatDestroy(&A_));
-    PetscCall(assembleMatrix(comm_, rows, &A_));
+    PetscCall(assembleMatrix(comm_, &rows_, &A_));
   }
   // a Picard iteration keeps the rows of the last call
   std::vector<PetscInt> same_rows;
@@ -283,7 +287,7 @@ PetscErrorCode ViscousSolver::predictCoupled(const IsphContext &ctx, double dt, 
     PetscCall(updateMatrixValues(rows, coupled_));
   } else {
     if (coupled_) PetscCall(MatDestroy(&coupled_));
-    PetscCall(assembleMatrix(comm_, rows, &coupled_));
+    PetscCall(assembleMatrix(comm_, &rows, &coupled_));
   }
   // BoomerAMG from the whole coupled matrix: from its Laplacian part alone GMRES stagnated at step 1
   // of the column collapse (docs/theory.md 10.3)

@@ -62,6 +62,8 @@ void assembleCoupledViscousRows(const IsphContext &ctx, double dt, const std::ve
   const double V = ctx.volume;
   rows->clear();
   rows->reserve(dim * ctx.fluid.size(), dim * dim * p.j.size());
+  const PetscInt first = ctx.fluid.empty() ? 0 : static_cast<PetscInt>(dim * row[ctx.fluid[0]]);
+  rows->setColumnRange(first, first + static_cast<PetscInt>(dim * ctx.fluid.size()));
   rhs->assign(dim * ctx.fluid.size(), 0.0);
   struct Neighbour {
     PetscInt column; // first interlaced column of the fluid neighbour

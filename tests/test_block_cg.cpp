@@ -40,7 +40,7 @@ PetscErrorCode shiftedLaplacian(MPI_Comm comm, double shift, Mat *A) {
     rows.add(g, diag);
     rows.endRow();
   }
-  PetscCall(assembleMatrix(comm, rows, A));
+  PetscCall(assembleMatrix(comm, &rows, A));
   PetscFunctionReturn(0);
 }
 

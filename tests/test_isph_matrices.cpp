@@ -142,7 +142,7 @@ TEST_P(VariableViscosityMatrix, StaysASymmetricMMatrix) {
   std::vector<double> rhs;
   assembleViscousRows(ctx, c.dt, &rows, &rhs);
   Mat A;
-  ASSERT_EQ(assembleMatrix(PETSC_COMM_WORLD, rows, &A), 0);
+  ASSERT_EQ(assembleMatrix(PETSC_COMM_WORLD, &rows, &A), 0);
   PetscBool symmetric = PETSC_FALSE;
   ASSERT_EQ(MatIsSymmetric(A, 1e-10, &symmetric), 0);
   EXPECT_TRUE(symmetric);

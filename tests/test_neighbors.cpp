@@ -64,8 +64,11 @@ std::vector<std::pair<PetscInt, PetscScalar>> closeRow(const std::vector<PetscIn
   RowBuffer rows;
   for (std::size_t e = 0; e < cols.size(); ++e) rows.add(cols[e], vals[e]);
   rows.endRow();
+  std::vector<PetscInt> out_cols;
+  std::vector<PetscScalar> out_vals;
+  rows.row(0, &out_cols, &out_vals);
   std::vector<std::pair<PetscInt, PetscScalar>> out;
-  for (PetscInt e = rows.offsets[0]; e < rows.offsets[1]; ++e) out.emplace_back(rows.cols[e], rows.vals[e]);
+  for (std::size_t e = 0; e < out_cols.size(); ++e) out.emplace_back(out_cols[e], out_vals[e]);
   return out;
 }
 } // namespace

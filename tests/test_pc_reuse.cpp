@@ -52,7 +52,7 @@ PetscErrorCode gridOperator(MPI_Comm comm, bool reversed, Mat *A, Vec *b) {
     rows.endRow();
     rhs.push_back(std::cos(0.37 * g) + 0.1 * ix);
   }
-  PetscCall(assembleMatrix(comm, rows, A));
+  PetscCall(assembleMatrix(comm, &rows, A));
   PetscCall(MatCreateVecs(*A, nullptr, b));
   PetscScalar *bb;
   PetscCall(VecGetArray(*b, &bb));

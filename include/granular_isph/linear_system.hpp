@@ -14,42 +14,70 @@
 
 namespace granular_isph {
 
-// Rows of this rank: row k has columns cols[offsets[k] .. offsets[k+1]) with their values.
+// Rows of this rank in the split CSR form PETSc takes (MatCreateMPIAIJWithSplitArrays): the diagonal
+// block holds the columns in [first, end) of setColumnRange (stored as column - first), the off-diagonal
+// block every other column (global). An entry goes to its row's scratch with add(); endRow sorts the row,
+// merges repeated columns and appends it to the two blocks, so the rows reach PETSc without a copy.
+// clear() keeps the capacity: a buffer kept across steps allocates (and page-faults) only once.
 struct RowBuffer {
-  std::vector<PetscInt> offsets{0};
-  std::vector<PetscInt> cols;
-  std::vector<PetscScalar> vals;
+  std::vector<PetscInt> di{0}, dj, oi{0}, oj;
+  std::vector<PetscScalar> da, oa;
+  // Columns of this rank's rows (the diagonal block); by default all columns, first = 0.
+  void setColumnRange(PetscInt first, PetscInt end) {
+    first_ = first;
+    end_ = end;
+  }
+  PetscInt firstColumn() const { return first_; }
+  PetscInt endColumn() const { return end_; }
   void clear() {
-    offsets.assign(1, 0);
-    cols.clear();
-    vals.clear();
+    di.assign(1, 0);
+    oi.assign(1, 0);
+    dj.clear();
+    oj.clear();
+    da.clear();
+    oa.clear();
+    row_cols_.clear();
+    row_vals_.clear();
   }
   void add(PetscInt col, PetscScalar v) {
-    cols.push_back(col);
-    vals.push_back(v);
+    row_cols_.push_back(col);
+    row_vals_.push_back(v);
   }
   // Closes the current row: sorts it by column and merges repeated columns (periodic images can
   // repeat one).
   void endRow();
-  // Room for `rows` rows of about `entries` entries in total (avoids regrowth during assembly).
+  // Room for `rows` rows of about `entries` entries in total (avoids regrowth during assembly), with an
+  // eighth to spare: the pair count changes a little from step to step, and a buffer kept across steps
+  // should not be reallocated (fresh pages) for a few more entries.
   void reserve(std::size_t rows, std::size_t entries) {
-    offsets.reserve(rows + 1);
-    cols.reserve(entries);
-    vals.reserve(entries);
+    if (di.capacity() < rows + 1) {
+      di.reserve(rows + 1 + rows / 8);
+      oi.reserve(rows + 1 + rows / 8);
+    }
+    if (dj.capacity() < entries) {
+      dj.reserve(entries + entries / 8);
+      da.reserve(entries + entries / 8);
+    }
   }
-  PetscInt numRows() const { return static_cast<PetscInt>(offsets.size()) - 1; }
+  PetscInt numRows() const { return static_cast<PetscInt>(di.size()) - 1; }
+  // Row k as (global column, value), ascending.
+  void row(PetscInt k, std::vector<PetscInt> *cols, std::vector<PetscScalar> *vals) const;
 
 private:
   // at most this many descents: endRow sorts by insertion (nearly sorted rows), else by std::sort
   static constexpr std::size_t kFewDescents = 16;
-  // endRow's sort buffers, kept to avoid mallocs (columns are non-negative 32-bit PetscInt)
+  PetscInt first_ = 0, end_ = PETSC_MAX_INT;
+  // the open row, and endRow's sort buffers, kept to avoid mallocs (columns are non-negative 32-bit)
+  std::vector<PetscInt> row_cols_;
+  std::vector<PetscScalar> row_vals_;
   std::vector<std::uint64_t> scratch_;
   std::vector<PetscScalar> values_;
 };
 
 // Creates an AIJ matrix of numRows() local rows from the rows (closed by endRow: sorted, unique
-// columns), handing their CSR arrays to PETSc without per-entry insertion.
-PetscErrorCode assembleMatrix(MPI_Comm comm, const RowBuffer &rows, Mat *A);
+// columns). When the buffer's column range is this rank's row range, its arrays become the matrix's
+// without a copy (the buffer is left empty, with recycled capacity); otherwise they are split again.
+PetscErrorCode assembleMatrix(MPI_Comm comm, RowBuffer *rows, Mat *A);
 
 // Refills the values of A, assembled by assembleMatrix from rows of the same pattern.
 PetscErrorCode updateMatrixValues(const RowBuffer &rows, Mat A);

@@ -14,6 +14,13 @@ struct LogStages {
 // Registers the stages once per process and returns them.
 const LogStages &logStages();
 
+// PETSc events of the passes over the pair list inside the Motion stage, so that -log_view splits the
+// step's own assembly (docs/performance.md).
+struct StepEvents {
+  PetscLogEvent context, old_gradient, visc_rows, ppe_rows, correct, contact, wall_pressure, shifting;
+};
+const StepEvents &stepEvents();
+
 struct ProgressLine {
   std::int64_t step;
   double time, dt, t_end;
