@@ -105,10 +105,11 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
           if (q[k] >= support2) continue;
           const int jj = sorted[begin + static_cast<std::int64_t>(k)];
           if (static_cast<std::size_t>(jj) == i) continue;
-          const double r = std::sqrt(q[k]);
+          double w, f;
+          kernel.valueAndGradientFactor(std::sqrt(q[k]), &w, &f);
           list->j.push_back(jj);
-          list->w.push_back(kernel.value(r));
-          list->f.push_back(kernel.gradientFactor(r));
+          list->w.push_back(w);
+          list->f.push_back(f);
         }
       }
     list->offsets[i + 1] = static_cast<std::int64_t>(list->j.size());

@@ -194,19 +194,24 @@ void setSurfacePressure(const IsphContext &ctx) {
   }
 }
 
-void pressureGradient(const IsphContext &ctx, std::size_t i, const double *field, double *grad) {
+void pressureGradient(const IsphContext &ctx, std::size_t i, const double *field, double *grad,
+                      bool *wall_neighbour) {
   const Config &c = *ctx.config;
   const NeighborList &p = *ctx.pairs;
   grad[0] = grad[1] = grad[2] = 0.0;
+  bool wall = false;
   for (auto e = p.begin(i); e < p.end(i); ++e) {
     const int j = p.j[e];
     double xij[3], g[3];
     ctx.pair(i, j, xij);
     correctedGradient(ctx, i, e, xij, g);
-    const double dp = ctx.isFluid(j) ? field[j] - field[i] : -c.rho * dot3(c.gravity.data(), xij);
+    const bool fluid = ctx.isFluid(j);
+    wall = wall || !fluid;
+    const double dp = fluid ? field[j] - field[i] : -c.rho * dot3(c.gravity.data(), xij);
     for (int a = 0; a < 3; ++a) grad[a] += ctx.volume * dp * g[a];
   }
   for (int a = c.dim; a < 3; ++a) grad[a] = 0.0;
+  if (wall_neighbour) *wall_neighbour = wall;
 }
 
 void removeOldPressureGradient(const IsphContext &ctx, double dt) {
@@ -227,8 +232,12 @@ void removeOldPressureGradient(const IsphContext &ctx, double dt) {
 void oldPressureGradient(IsphContext *ctx) {
   const double *pressure = ctx->store->real(ctx->f->pressure);
   ctx->old_pressure_gradient.assign(3 * ctx->fluid.size(), 0.0);
-  for (std::size_t k = 0; k < ctx->fluid.size(); ++k)
-    pressureGradient(*ctx, ctx->fluid[k], pressure, &ctx->old_pressure_gradient[3 * k]);
+  ctx->wall_neighbour.assign(ctx->fluid.size(), 0);
+  for (std::size_t k = 0; k < ctx->fluid.size(); ++k) {
+    bool wall = false;
+    pressureGradient(*ctx, ctx->fluid[k], pressure, &ctx->old_pressure_gradient[3 * k], &wall);
+    ctx->wall_neighbour[k] = wall;
+  }
 }
 
 void correctVelocity(const IsphContext &ctx, double dt) {
@@ -253,7 +262,9 @@ std::size_t enforceWallContact(const IsphContext &ctx, double *impulse) {
   const double *mass = s.real(ctx.f->mass);
   const double contact = 0.5 * c.dx;
   std::size_t count = 0;
-  for (std::size_t i : ctx.fluid) {
+  for (std::size_t k = 0; k < ctx.fluid.size(); ++k) {
+    if (!ctx.mayTouchWall(k)) continue;
+    const std::size_t i = ctx.fluid[k];
     // the nearest wall face among the wall neighbours
     double best = contact;
     int nearest = -1;

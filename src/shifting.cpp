@@ -41,7 +41,8 @@ void shiftParticles(const IsphContext &ctx, double dt, std::vector<double> *shif
   const double cap = c.shifting_max * c.dx;
   shift->assign(3 * s.numOwned(), 0.0);
   const double *surface_normal = s.real(ctx.f->surface_normal);
-  for (std::size_t i : ctx.fluid) {
+  for (std::size_t k = 0; k < ctx.fluid.size(); ++k) {
+    const std::size_t i = ctx.fluid[k];
     // surface particles shift along their surface; particles within a support of the surface along
     // the surface of their nearest surface neighbour (Lind et al. 2012, section 3.3)
     const double *n = surface[i] > 0.5 ? &surface_normal[3 * i] : nullptr;
@@ -77,7 +78,7 @@ void shiftParticles(const IsphContext &ctx, double dt, std::vector<double> *shif
     }
     const double scale = norm2 > cap * cap ? cap / std::sqrt(norm2) : 1.0;
     for (int a = 0; a < 3; ++a) dr[a] *= scale;
-    keepOffWalls(ctx, i, dr);
+    if (ctx.mayTouchWall(k)) keepOffWalls(ctx, i, dr);
     for (int a = 0; a < 3; ++a) (*shift)[3 * i + a] = dr[a];
   }
 }

@@ -10,13 +10,14 @@ std::size_t propagateAnchors(const NeighborList &pairs, const std::int64_t *kind
                              std::size_t num_owned, double *anchored) {
   std::vector<std::size_t> queue;
   std::size_t added = 0;
-  // seeds: flagged particles and those touching an anchored neighbour (a ghost anchored on its rank)
+  // seeds: flagged particles and those touching a ghost anchored on its rank. (An owned anchored
+  // neighbour needs no test: the search below reaches every particle next to one.)
   for (std::size_t i = 0; i < num_owned; ++i) {
     if (kind[i] != kFluid || anchored[i] > 0.5) continue;
     bool seed = surface[i] > 0.5;
     for (auto e = pairs.begin(i); !seed && e < pairs.end(i); ++e) {
-      const int j = pairs.j[e];
-      seed = kind[j] == kFluid && anchored[j] > 0.5;
+      const auto j = static_cast<std::size_t>(pairs.j[e]);
+      seed = j >= num_owned && kind[j] == kFluid && anchored[j] > 0.5;
     }
     if (!seed) continue;
     anchored[i] = 1.0;

@@ -25,6 +25,10 @@ struct IsphContext {
   // grad p^n of the fluid particles in row order (3 each): computed once per step, used by the
   // predictor and removed again before the PPE
   std::vector<double> old_pressure_gradient;
+  // per row: 1 where a neighbour is a wall or structure particle (oldPressureGradient fills it); the
+  // wall guards scan only those rows' pairs. Empty: every row is scanned.
+  std::vector<char> wall_neighbour;
+  bool mayTouchWall(std::size_t row) const { return wall_neighbour.empty() || wall_neighbour[row]; }
   double volume = 0.0;          // dx^dim
   double eta2 = 0.0;            // (0.01 h)^2, guards r -> 0 in the Laplacian
   double laplacian_scale = 1.0; // makes the Morris Laplacian exact for |x|^2 on a full lattice

@@ -34,7 +34,7 @@ public:
   double gradientFactor(double r) const {
     const double q = r / h_eff_;
     if (q >= 2.0) return 0.0;
-    const double inv_h2 = 1.0 / (h_eff_ * h_eff_);
+    const double inv_h2 = inv_h2_;
     if (type_ == KernelType::WendlandC2) {
       // dW/dq = -5 q (1 - q/2)^3, so (1/r) dW/dr = -5 (1 - q/2)^3 / h^2.
       const double t = 1.0 - 0.5 * q;
@@ -46,12 +46,31 @@ public:
     return -0.75 * alpha_ * t * t / q * inv_h2;
   }
 
+  // value(r) and gradientFactor(r) together, bit for bit the same: the neighbour search needs both
+  // for every pair, and they share q, t and the branches.
+  void valueAndGradientFactor(double r, double *w, double *f) const {
+    const double q = r / h_eff_;
+    if (q >= 2.0) {
+      *w = *f = 0.0;
+      return;
+    }
+    if (type_ == KernelType::WendlandC2) {
+      const double t = 1.0 - 0.5 * q;
+      *w = alpha_ * t * t * t * t * (2.0 * q + 1.0);
+      *f = -5.0 * alpha_ * t * t * t * inv_h2_;
+      return;
+    }
+    *w = value(r);
+    *f = gradientFactor(r);
+  }
+
 private:
   KernelType type_;
   int dim_;
   double h_, support_;
-  double h_eff_; // standard kernel's smoothing length (support = 2 h_eff)
-  double alpha_; // normalisation a_d
+  double h_eff_;  // standard kernel's smoothing length (support = 2 h_eff)
+  double alpha_;  // normalisation a_d
+  double inv_h2_; // 1 / h_eff^2
 };
 
 } // namespace granular_isph

@@ -63,10 +63,12 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
 void setSurfacePressure(const IsphContext &ctx);
 
 // Corrected gradient of a pressure field at owned particle i; wall pairs carry the hydrostatic
-// difference rho0 g . (x_w - x_i).
-void pressureGradient(const IsphContext &ctx, std::size_t i, const double *field, double *grad);
+// difference rho0 g . (x_w - x_i). `wall_neighbour` (optional): whether any neighbour is not fluid.
+void pressureGradient(const IsphContext &ctx, std::size_t i, const double *field, double *grad,
+                      bool *wall_neighbour = nullptr);
 
-// ctx->old_pressure_gradient = grad p^n of the fluid particles (pressure gathered to the ghosts).
+// ctx->old_pressure_gradient = grad p^n of the fluid particles (pressure gathered to the ghosts), and
+// ctx->wall_neighbour on the way.
 void oldPressureGradient(IsphContext *ctx);
 
 // v^ = v* + dt/rho0 grad p^n (fluid; ctx.old_pressure_gradient) and v^ = v_wall + dt g (walls).
