@@ -35,6 +35,9 @@ target_include_directories(granular_isph_core SYSTEM PUBLIC ${PETSC_INCLUDE_DIRS
 target_link_libraries(granular_isph_core PUBLIC PkgConfig::PETSC PkgConfig::HDF5 ${METIS_LIBRARY} MPI::MPI_CXX)
 target_compile_options(granular_isph_core PRIVATE ${warning_flags})
 target_compile_definitions(granular_isph_core PUBLIC GRANULAR_ISPH_VERSION="${PROJECT_VERSION}")
+# The neighbour search's kernel loop vectorises only when sqrt need not set errno (its arguments are
+# squared distances, never negative): the same results, without a library call per pair.
+set_source_files_properties(${CMAKE_SOURCE_DIR}/src/neighbors.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 
 add_executable(granular_isph src/main.cpp)
 target_link_libraries(granular_isph PRIVATE granular_isph_core)

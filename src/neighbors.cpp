@@ -80,6 +80,9 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
       xs[a][k] = a < d ? x[3 * static_cast<std::size_t>(sorted[k]) + a] : 0.0;
   }
   std::vector<double> r2(64);
+  // one particle's pairs before they are appended: neighbours and squared distances, then W and F
+  std::vector<int> hit_j(256);
+  std::vector<double> hit_r2(256), hit_w, hit_f;
   // 2. pairs of each owned particle: per row of cells (z, y), the cells x - 1 .. x + 1 are one
   // contiguous range of the cell-ordered particles
   list->j.reserve(nowned * (d == 2 ? 30 : 110));
@@ -89,29 +92,39 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
               cz = static_cast<int>(ci / (static_cast<std::int64_t>(n[0]) * n[1]));
     const double xi = x[3 * i], yi = x[3 * i + 1], zi = d == 3 ? x[3 * i + 2] : 0.0;
     const int x0 = std::max(0, cx - 1), x1 = std::min(n[0] - 1, cx + 1);
+    std::size_t hits = 0;
     for (int z = std::max(0, cz - 1); z <= std::min(n[2] - 1, cz + 1); ++z)
       for (int y = std::max(0, cy - 1); y <= std::min(n[1] - 1, cy + 1); ++y) {
         const std::int64_t row = (static_cast<std::int64_t>(z) * n[1] + y) * n[0];
         const std::int64_t begin = start[row + x0], end = start[row + x1 + 1];
         const std::size_t m = static_cast<std::size_t>(end - begin);
         if (r2.size() < m) r2.resize(2 * m);
+        if (hit_j.size() < hits + m) {
+          hit_j.resize(2 * (hits + m));
+          hit_r2.resize(2 * (hits + m));
+        }
         const double *X = &xs[0][begin], *Y = &xs[1][begin], *Z = &xs[2][begin];
         double *q = r2.data();
         for (std::size_t k = 0; k < m; ++k) {
           const double ex = xi - X[k], ey = yi - Y[k], ez = zi - Z[k];
           q[k] = ex * ex + ey * ey + ez * ez; // ez = 0 in 2D: the sum is unchanged
         }
+        // every candidate is written, and kept (the count advanced) inside the support: no branch to
+        // mispredict on the 15 % of candidates that are neighbours
+        const int *candidate = &sorted[begin];
         for (std::size_t k = 0; k < m; ++k) {
-          if (q[k] >= support2) continue;
-          const int jj = sorted[begin + static_cast<std::int64_t>(k)];
-          if (static_cast<std::size_t>(jj) == i) continue;
-          double w, f;
-          kernel.valueAndGradientFactor(std::sqrt(q[k]), &w, &f);
-          list->j.push_back(jj);
-          list->w.push_back(w);
-          list->f.push_back(f);
+          const int jj = candidate[k];
+          hit_j[hits] = jj;
+          hit_r2[hits] = q[k];
+          hits += (q[k] < support2) & (static_cast<std::size_t>(jj) != i);
         }
       }
+    hit_w.resize(std::max(hit_w.size(), hits));
+    hit_f.resize(std::max(hit_f.size(), hits));
+    kernel.valuesAndGradientFactors(hits, hit_r2.data(), hit_w.data(), hit_f.data());
+    list->j.insert(list->j.end(), hit_j.begin(), hit_j.begin() + static_cast<std::ptrdiff_t>(hits));
+    list->w.insert(list->w.end(), hit_w.begin(), hit_w.begin() + static_cast<std::ptrdiff_t>(hits));
+    list->f.insert(list->f.end(), hit_f.begin(), hit_f.begin() + static_cast<std::ptrdiff_t>(hits));
     list->offsets[i + 1] = static_cast<std::int64_t>(list->j.size());
   }
 }

@@ -8,6 +8,9 @@
 // integrates to 1 (equivalently: the standard kernel with smoothing length kappa h / 2).
 #include "granular_isph/config.hpp"
 
+#include <cmath>
+#include <cstddef>
+
 namespace granular_isph {
 
 class Kernel {
@@ -62,6 +65,22 @@ public:
     }
     *w = value(r);
     *f = gradientFactor(r);
+  }
+
+  // w[k] = W(r_k) and f[k] = F(r_k) for n squared distances r2[k] inside the support: the same bits as
+  // valueAndGradientFactor, in a loop without branches for Wendland C2, so that it vectorises.
+  void valuesAndGradientFactors(std::size_t n, const double *r2, double *w, double *f) const {
+    if (type_ != KernelType::WendlandC2) {
+      for (std::size_t k = 0; k < n; ++k) valueAndGradientFactor(std::sqrt(r2[k]), &w[k], &f[k]);
+      return;
+    }
+    const double alpha = alpha_, h_eff = h_eff_, inv_h2 = inv_h2_;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double q = std::sqrt(r2[k]) / h_eff;
+      const double t = 1.0 - 0.5 * q;
+      w[k] = alpha * t * t * t * t * (2.0 * q + 1.0);
+      f[k] = -5.0 * alpha * t * t * t * inv_h2;
+    }
   }
 
 private:
