@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <memory>
 #include <string>
 
 namespace granular_isph {
@@ -112,40 +111,15 @@ void RowBuffer::row(PetscInt k, std::vector<PetscInt> *cols, std::vector<PetscSc
 }
 
 namespace {
-// CSR arrays handed to PETSc without a copy; they live as long as the matrix. A destroyed matrix's
-// arrays are kept, emptied, for the next one: a step's matrices are some 100 MB at 400k particles, and
-// fresh allocations of that size come from the kernel as new pages, zeroed on first touch (5-6 % of a
-// run, kernel clear_page, in perf).
+// CSR arrays handed to PETSc without a copy; they live as long as the matrix (freed by its container).
+// (Recycling a destroyed matrix's arrays for the next one was tried: in runs of 5 to 10 steps the
+// kernel's zeroing of the recycled sets' pages cost more than fresh allocations; docs/performance.md.)
 struct CsrArrays {
   std::vector<PetscInt> di, dj, oi, oj;
   std::vector<PetscScalar> da, oa;
 };
-std::vector<std::unique_ptr<CsrArrays>> &sparePool() {
-  static std::vector<std::unique_ptr<CsrArrays>> pool;
-  return pool;
-}
-// A spare set for about `entries` entries: the smallest that holds them, else the largest. The buffer
-// that hands its rows to a matrix gets the spare set in exchange and fills it next step; a set too
-// small for it would be reallocated (new pages again), and the visc, PPE and nearest-pair matrices
-// differ in size.
-CsrArrays *takeCsrArrays(std::size_t entries) {
-  auto &pool = sparePool();
-  if (pool.empty()) return new CsrArrays;
-  std::size_t best = 0;
-  for (std::size_t k = 1; k < pool.size(); ++k) {
-    const std::size_t c = pool[k]->dj.capacity(), b = pool[best]->dj.capacity();
-    best =
-        (c >= entries) != (b >= entries) ? (c >= entries ? k : best) : ((c < b) == (b >= entries) ? k : best);
-  }
-  CsrArrays *csr = pool[best].release();
-  pool.erase(pool.begin() + static_cast<std::ptrdiff_t>(best));
-  return csr;
-}
 PetscErrorCode destroyCsrArrays(void *p) {
-  auto *csr = static_cast<CsrArrays *>(p);
-  for (auto *v : {&csr->di, &csr->dj, &csr->oi, &csr->oj}) v->clear();
-  for (auto *v : {&csr->da, &csr->oa}) v->clear();
-  sparePool().emplace_back(csr);
+  delete static_cast<CsrArrays *>(p);
   return 0;
 }
 
@@ -185,12 +159,12 @@ PetscErrorCode assembleMatrix(MPI_Comm comm, RowBuffer *rows, Mat *A) {
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   if (rank == 0) rstart = 0;
   const PetscInt rend = rstart + n;
-  CsrArrays *csr = takeCsrArrays(rows->dj.size());
+  auto *csr = new CsrArrays;
   int size;
   PetscCallMPI(MPI_Comm_size(comm, &size));
   // The rows are sorted and unique (endRow). Split on this rank's rows, they are the matrix's arrays:
   // PETSc takes them as they are (without the per-entry search of MatSetValues, which was about 15 % of
-  // a step), and the buffer gets the spare arrays in exchange. On one rank every column is local.
+  // a step), and the buffer is left with empty arrays. On one rank every column is local.
   const bool split_here = n == 0 || (rows->firstColumn() == rstart &&
                                      (rows->endColumn() == rend || (size == 1 && rows->oj.empty())));
   if (split_here) {
@@ -316,7 +290,7 @@ PetscErrorCode nearestPairMatrix(Mat A, double threshold, Mat *P) {
   PetscCall(getCsr(A, &v));
   std::vector<PetscReal> m, m_ghost;
   PetscCall(rowMaxima(A, v, &m, &m_ghost));
-  CsrArrays *csr = takeCsrArrays(0);
+  auto *csr = new CsrArrays;
   csr->di.resize(v.n + 1);
   csr->oi.resize(v.n + 1);
   csr->di[0] = csr->oi[0] = 0;

@@ -27,10 +27,6 @@ double dot3(const double *a, const double *b) {
   return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 
-// (L_i grad_i W_ij) for the pair k of particle i.
-void correctedGradient(const IsphContext &ctx, std::size_t i, std::int64_t k, const double *xij, double *g) {
-  correctedKernelGradient(ctx.L + 9 * i, ctx.pairs->f[k], xij, g);
-}
 } // namespace
 
 void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, RowBuffer *rows,
@@ -47,48 +43,69 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
   const PetscInt first = ctx.fluid.empty() ? 0 : static_cast<PetscInt>(row[ctx.fluid[0]]);
   rows->setColumnRange(first, first + static_cast<PetscInt>(ctx.fluid.size()));
   rhs->assign(ctx.fluid.size(), 0.0);
-  // per pair of the current particle: x_ij, c_ij and L_i grad W_ij, computed once for both passes
+  // per pair of the current particle: x_ij, c_ij, L_i grad W_ij, the neighbour's kind and row, computed
+  // once for both passes (the second then reads only these)
+  enum class Neighbour : char { Interior, Surface, Wall };
   struct PairTerms {
     double xij[3], g[3], cij;
+    PetscInt column;
+    Neighbour kind;
   };
   std::vector<PairTerms> terms;
+  // the arrays of the hot loop in locals: the stores of the row buffer would make the compiler reload
+  // them through ctx for every pair
+  const double *x = s.real(ctx.f->position), *F = p.f.data();
+  const std::int64_t *kind = s.integer(ctx.f->kind);
+  const int *neighbour = p.j.data();
+  const double laplacian_scale = ctx.laplacian_scale, eta2 = ctx.eta2;
   for (std::size_t k = 0; k < ctx.fluid.size(); ++k) {
     const std::size_t i = ctx.fluid[k];
     double diag = 0.0, div = 0.0, surface_term = 0.0, wall_term = 0.0, b[3] = {0, 0, 0};
     const bool dirichlet = surface[i] > 0.5;
     bool full_support = true; // no free-surface particle within the support
+    const std::int64_t begin = p.begin(i), end = p.end(i);
+    const double *Li = ctx.L + 9 * i, *xi = &x[3 * i], *vi = &vs[3 * i];
     // pass 1: divergence of v*, and b_i = sum_j c_ij (x_j - x_i), the first-order error of the stencil
-    terms.resize(static_cast<std::size_t>(p.end(i) - p.begin(i)));
-    for (auto e = p.begin(i); e < p.end(i); ++e) {
-      const int j = p.j[e];
-      if (surface[j] > 0.5) full_support = false;
-      PairTerms &t = terms[static_cast<std::size_t>(e - p.begin(i))];
-      double dv[3];
-      t.cij = ctx.laplacianWeight(e, ctx.pair(i, j, t.xij));
-      correctedGradient(ctx, i, e, t.xij, t.g);
+    terms.resize(static_cast<std::size_t>(end - begin));
+    for (auto e = begin; e < end; ++e) {
+      const auto j = static_cast<std::size_t>(neighbour[e]);
+      const bool surface_j = surface[j] > 0.5;
+      if (surface_j) full_support = false;
+      PairTerms &t = terms[static_cast<std::size_t>(e - begin)];
+      t.kind = kind[j] != kFluid ? Neighbour::Wall : (surface_j ? Neighbour::Surface : Neighbour::Interior);
+      t.column = static_cast<PetscInt>(row[j]);
+      // as ctx.pair and ctx.laplacianWeight
+      double r2 = 0.0;
       for (int a = 0; a < 3; ++a) {
-        dv[a] = vs[3 * static_cast<std::size_t>(j) + a] - vs[3 * i + a];
+        t.xij[a] = xi[a] - x[3 * j + a];
+        r2 += t.xij[a] * t.xij[a];
+      }
+      t.cij = -2.0 * laplacian_scale * V * F[e] * r2 / (r2 + eta2);
+      correctedKernelGradient(Li, F[e], t.xij, t.g);
+      double dv[3];
+      for (int a = 0; a < 3; ++a) {
+        dv[a] = vs[3 * j + a] - vi[a];
         b[a] -= t.cij * t.xij[a];
       }
       div += V * dot3(dv, t.g);
     }
     if (!consistent) b[0] = b[1] = b[2] = 0.0;
     // pass 2: weights c^_ij = c_ij - V b_i . (L_i grad W_ij), exact for linear p on any support
-    for (auto e = p.begin(i); e < p.end(i); ++e) {
-      const int j = p.j[e];
-      const PairTerms &t = terms[static_cast<std::size_t>(e - p.begin(i))];
+    for (std::size_t q = 0; q < terms.size(); ++q) {
+      const PairTerms &t = terms[q];
       const double cij = t.cij - V * dot3(b, t.g);
       // wall pairs: p_w - p_i = rho0 g . (x_w - x_i) = -rho0 g . x_ij, known
-      if (!ctx.isFluid(j)) {
+      if (t.kind == Neighbour::Wall) {
         wall_term -= cij * rho0 * dot3(c.gravity.data(), t.xij);
         continue;
       }
       diag += cij;
       if (dirichlet) continue;
-      if (surface[j] < 0.5)
-        rows->add(static_cast<PetscInt>(row[j]), -V * cij);
+      if (t.kind == Neighbour::Interior)
+        rows->add(t.column, -V * cij);
       else
-        surface_term += cij * pressure[j]; // known Dirichlet value
+        surface_term +=
+            cij * pressure[neighbour[begin + static_cast<std::int64_t>(q)]]; // known Dirichlet value
     }
     if (diag <= 0.0) diag = 1.0; // an isolated particle: p = 0
     rows->add(static_cast<PetscInt>(row[i]), V * diag);
@@ -200,12 +217,14 @@ void pressureGradient(const IsphContext &ctx, std::size_t i, const double *field
   const NeighborList &p = *ctx.pairs;
   grad[0] = grad[1] = grad[2] = 0.0;
   bool wall = false;
+  const double *x = ctx.store->real(ctx.f->position), *F = p.f.data(), *Li = ctx.L + 9 * i;
+  const std::int64_t *kind = ctx.store->integer(ctx.f->kind);
   for (auto e = p.begin(i); e < p.end(i); ++e) {
-    const int j = p.j[e];
+    const auto j = static_cast<std::size_t>(p.j[e]);
     double xij[3], g[3];
-    ctx.pair(i, j, xij);
-    correctedGradient(ctx, i, e, xij, g);
-    const bool fluid = ctx.isFluid(j);
+    for (int a = 0; a < 3; ++a) xij[a] = x[3 * i + a] - x[3 * j + a];
+    correctedKernelGradient(Li, F[e], xij, g);
+    const bool fluid = kind[j] == kFluid;
     wall = wall || !fluid;
     const double dp = fluid ? field[j] - field[i] : -c.rho * dot3(c.gravity.data(), xij);
     for (int a = 0; a < 3; ++a) grad[a] += ctx.volume * dp * g[a];

@@ -18,7 +18,6 @@ namespace granular_isph {
 // block holds the columns in [first, end) of setColumnRange (stored as column - first), the off-diagonal
 // block every other column (global). An entry goes to its row's scratch with add(); endRow sorts the row,
 // merges repeated columns and appends it to the two blocks, so the rows reach PETSc without a copy.
-// clear() keeps the capacity: a buffer kept across steps allocates (and page-faults) only once.
 struct RowBuffer {
   std::vector<PetscInt> di{0}, dj, oi{0}, oj;
   std::vector<PetscScalar> da, oa;
@@ -46,18 +45,12 @@ struct RowBuffer {
   // Closes the current row: sorts it by column and merges repeated columns (periodic images can
   // repeat one).
   void endRow();
-  // Room for `rows` rows of about `entries` entries in total (avoids regrowth during assembly), with an
-  // eighth to spare: the pair count changes a little from step to step, and a buffer kept across steps
-  // should not be reallocated (fresh pages) for a few more entries.
+  // Room for `rows` rows of about `entries` entries in total (avoids regrowth during assembly).
   void reserve(std::size_t rows, std::size_t entries) {
-    if (di.capacity() < rows + 1) {
-      di.reserve(rows + 1 + rows / 8);
-      oi.reserve(rows + 1 + rows / 8);
-    }
-    if (dj.capacity() < entries) {
-      dj.reserve(entries + entries / 8);
-      da.reserve(entries + entries / 8);
-    }
+    di.reserve(rows + 1);
+    oi.reserve(rows + 1);
+    dj.reserve(entries);
+    da.reserve(entries);
   }
   PetscInt numRows() const { return static_cast<PetscInt>(di.size()) - 1; }
   // Row k as (global column, value), ascending.
@@ -76,7 +69,7 @@ private:
 
 // Creates an AIJ matrix of numRows() local rows from the rows (closed by endRow: sorted, unique
 // columns). When the buffer's column range is this rank's row range, its arrays become the matrix's
-// without a copy (the buffer is left empty, with recycled capacity); otherwise they are split again.
+// without a copy (the buffer is left empty); otherwise they are split again.
 PetscErrorCode assembleMatrix(MPI_Comm comm, RowBuffer *rows, Mat *A);
 
 // Refills the values of A, assembled by assembleMatrix from rows of the same pattern.
