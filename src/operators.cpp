@@ -51,12 +51,18 @@ inline void pairVector(const double *x, std::size_t i, int j, double *xij) {
 
 } // namespace
 
-void correctionMatrices(const OperatorContext &op, std::vector<double> *L, std::size_t *singular) {
+void correctionMatrices(const OperatorContext &op, std::vector<double> *L, std::size_t *singular,
+                        const std::vector<std::size_t> *only) {
   const NeighborList &p = *op.pairs;
   const std::size_t n = p.numRows();
   L->assign(9 * n, 0.0);
   *singular = 0;
-  for (std::size_t i = 0; i < n; ++i) {
+  if (only)
+    for (std::size_t i = 0; i < n; ++i)
+      for (int k = 0; k < 9; k += 4) (*L)[9 * i + static_cast<std::size_t>(k)] = 1.0;
+  const std::size_t count = only ? only->size() : n;
+  for (std::size_t q = 0; q < count; ++q) {
+    const std::size_t i = only ? (*only)[q] : q;
     double m[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
     for (auto k = p.begin(i); k < p.end(i); ++k) {
       double xij[3];

@@ -333,7 +333,7 @@ PetscErrorCode Simulation::isphContext(IsphContext *ctx, PetscInt *nlocal) {
   std::vector<double> volume(store_.numLocal(), ctx->volume);
   OperatorContext op{config_.dim, &neighbors_, store_.real(fields_.position), volume.data(), config_.h()};
   std::size_t singular = 0;
-  correctionMatrices(op, &correction_, &singular);
+  correctionMatrices(op, &correction_, &singular, &ctx->fluid);
   ctx->L = correction_.data();
   PetscCall(PetscLogEventEnd(stepEvents().context, 0, 0, 0, 0));
   PetscFunctionReturn(0);

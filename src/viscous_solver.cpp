@@ -66,14 +66,30 @@ void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std
   const PetscInt first = ctx.fluid.empty() ? 0 : static_cast<PetscInt>(row[ctx.fluid[0]]);
   rows->setColumnRange(first, first + static_cast<PetscInt>(ctx.fluid.size()));
   rhs->assign(3 * ctx.fluid.size(), 0.0);
+  // the hot loop's arrays in locals: the row buffer's stores would make the compiler reload them
+  // through ctx for every pair
+  const std::int64_t *kind = s.integer(ctx.f->kind);
+  const int *neighbour = p.j.data();
+  const double *F = p.f.data();
+  const double laplacian_scale = ctx.laplacian_scale, eta2 = ctx.eta2;
   for (std::size_t k = 0; k < ctx.fluid.size(); ++k) {
     const std::size_t i = ctx.fluid[k];
     double diag = 1.0, wall_rhs[3] = {0, 0, 0};
-    for (auto e = p.begin(i); e < p.end(i); ++e) {
-      const int j = p.j[e];
-      double xij[3];
-      const double a = ctx.pairNu(i, j) * ctx.laplacianWeight(e, ctx.pair(i, j, xij));
-      if (ctx.isFluid(j)) {
+    const std::int64_t begin = p.begin(i), end = p.end(i);
+    for (auto e = begin; e < end; ++e) {
+      const int j = neighbour[e];
+      // as ctx.pair, ctx.laplacianWeight and ctx.pairNu
+      double xij[3], r2 = 0.0;
+      for (int a = 0; a < 3; ++a) {
+        xij[a] = x[3 * i + a] - x[3 * static_cast<std::size_t>(j) + a];
+        r2 += xij[a] * xij[a];
+      }
+      const bool fluid = kind[j] == kFluid;
+      const double nu_ij = !ctx.viscosity ? c.nu
+                           : fluid ? pairViscosity(c.rheo.viscosity_mean, ctx.viscosity[i], ctx.viscosity[j])
+                                   : ctx.viscosity[i];
+      const double a = nu_ij * (-2.0 * laplacian_scale * V * F[e] * r2 / (r2 + eta2));
+      if (fluid) {
         diag += dt * a;
         rows->add(static_cast<PetscInt>(row[j]), -V * dt * a);
       } else if (no_slip) {

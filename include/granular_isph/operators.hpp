@@ -43,8 +43,11 @@ void summationDensity(const NeighborList &pairs, const double *mass, double w0, 
                       double *density);
 
 // Correction matrices (9 values per owned particle, row-major 3x3). Where the moment matrix is
-// singular (fewer than dim independent neighbours) L_i = identity and `singular` counts it.
-void correctionMatrices(const OperatorContext &op, std::vector<double> *L, std::size_t *singular);
+// singular (fewer than dim independent neighbours) L_i = identity and `singular` counts it. With
+// `only`, just those particles' matrices are computed (the ISPH step needs the fluid's); the others
+// are the identity.
+void correctionMatrices(const OperatorContext &op, std::vector<double> *L, std::size_t *singular,
+                        const std::vector<std::size_t> *only = nullptr);
 
 // Gradient of a scalar field (3 values per owned particle); L may be null for the uncorrected form.
 void gradient(const OperatorContext &op, const double *L, const double *field, double *grad);
