@@ -92,6 +92,20 @@ void RowBuffer::endRow() {
   for (std::size_t e = d0; e < dj.size(); ++e) dj[e] -= first_;
   oj.insert(oj.end(), at(cols, hi), at(cols, out));
   oa.insert(oa.end(), at(vals, hi), at(vals, out));
+  // |row| sum and dominance margin, in the order of MatNorm / dominanceMargin (diagonal block, then
+  // off-diagonal block); the diagonal is the local column of this row
+  const PetscInt k = numRows();
+  PetscReal sum = 0.0, diag = 0.0, off = 0.0;
+  for (std::size_t e = static_cast<std::size_t>(di.back()); e < dj.size(); ++e) {
+    sum += std::fabs(da[e]);
+    (dj[e] == k ? diag : off) += std::fabs(da[e]);
+  }
+  for (std::size_t e = static_cast<std::size_t>(oi.back()); e < oj.size(); ++e) {
+    sum += std::fabs(oa[e]);
+    off += std::fabs(oa[e]);
+  }
+  stats_.max_abs_row_sum = std::max(stats_.max_abs_row_sum, sum);
+  stats_.min_margin = std::min(stats_.min_margin, diag > 0 ? (diag - off) / diag : -1.0);
   di.push_back(static_cast<PetscInt>(dj.size()));
   oi.push_back(static_cast<PetscInt>(oj.size()));
   cols.clear();
@@ -436,7 +450,7 @@ PetscErrorCode LinearSolver::setUp(MPI_Comm comm, const std::string &prefix, KSP
 }
 
 PetscErrorCode LinearSolver::setOperator(Mat A, bool constant_null_space,
-                                         const std::vector<PetscInt> *rows_before) {
+                                         const std::vector<PetscInt> *rows_before, const RowStats *stats) {
   PetscFunctionBeginUser;
   if (null_space_) PetscCall(MatNullSpaceDestroy(&null_space_));
   if (constant_null_space) {
@@ -453,9 +467,14 @@ PetscErrorCode LinearSolver::setOperator(Mat A, bool constant_null_space,
   global_rows_ = M;
   op_ = A;
   op_norm_ = -1.0; // |A|_inf, computed at the first solve with this operator and kept for the others
+  op_norm_local_ = stats ? stats->max_abs_row_sum : -1.0;
   if (jacobi_margin_ > 0 && !user_pc_type_) {
     PetscReal margin;
-    PetscCall(dominanceMargin(A, &margin));
+    if (stats)
+      PetscCallMPI(MPI_Allreduce(&stats->min_margin, &margin, 1, MPIU_REAL, MPI_MIN,
+                                 PetscObjectComm(reinterpret_cast<PetscObject>(A))));
+    else
+      PetscCall(dominanceMargin(A, &margin));
     const bool jacobi = margin >= jacobi_margin_;
     // (the PetscInfo macro casts old-style, which -Werror refuses)
     PetscCall(PetscInfo_Private(
@@ -675,8 +694,13 @@ PetscErrorCode LinearSolver::residualFloor(PetscReal reference_norm, double oper
   PetscReal rtol, atol;
   PetscCall(KSPGetTolerances(ksp_, &rtol, &atol, nullptr, nullptr));
   if (user_atol_ < 0) user_atol_ = atol; // solve() overwrites the KSP's atol with the floor
-  if (operator_scale <= 0 && op_norm_ < 0 && reference_norm > 0)
-    PetscCall(MatNorm(op_, NORM_INFINITY, &op_norm_));
+  if (operator_scale <= 0 && op_norm_ < 0 && reference_norm > 0) {
+    if (op_norm_local_ >= 0)
+      PetscCallMPI(MPI_Allreduce(&op_norm_local_, &op_norm_, 1, MPIU_REAL, MPI_MAX,
+                                 PetscObjectComm(reinterpret_cast<PetscObject>(op_))));
+    else
+      PetscCall(MatNorm(op_, NORM_INFINITY, &op_norm_));
+  }
   const PetscReal scale =
       reference_norm > 0 ? (operator_scale > 0 ? operator_scale : op_norm_) * reference_norm : 0.0;
   *floor = std::max(user_atol_, rtol * scale);

@@ -136,13 +136,14 @@ PetscErrorCode PressureSolver::solve(const IsphContext &ctx, double dt, PetscInt
   assemblePressureRows(ctx, dt, consistent, &rows_, &rhs);
   PetscCall(PetscLogEventEnd(stepEvents().ppe_rows, 0, 0, 0, 0));
   if (A_) PetscCall(MatDestroy(&A_));
+  const RowStats stats = rows_.stats(); // the matrix's norm, without reading it again
   PetscCall(assembleMatrix(comm_, &rows_, &A_));
   // Without a free surface the matrix is symmetric and singular: CG handles the consistent singular
   // system, while GMRES broke down there (Poiseuille, nu 1e-2, dt 1e-2); the user's -ppe_ksp_type wins.
   if (!user_ksp_type_ && ctx.config->ppe_laplacian == PpeLaplacian::Consistent)
     PetscCall(KSPSetType(solver_.ksp(), surface_total == 0 ? KSPCG : KSPGMRES));
-  PetscCall(
-      solver_.setOperator(A_, surface_total == 0, ctx.rows_before.empty() ? nullptr : &ctx.rows_before));
+  PetscCall(solver_.setOperator(A_, surface_total == 0, ctx.rows_before.empty() ? nullptr : &ctx.rows_before,
+                                &stats));
   Vec b, x, reference;
   PetscCall(MatCreateVecs(A_, &x, &b));
   PetscCall(VecDuplicate(x, &reference));

@@ -192,6 +192,7 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
   PetscCall(PetscLogEventBegin(stepEvents().visc_rows, 0, 0, 0, 0));
   assembleViscousRows(ctx, dt, &rows_, &rhs);
   PetscCall(PetscLogEventEnd(stepEvents().visc_rows, 0, 0, 0, 0));
+  const RowStats stats = rows_.stats(); // the dominance margin, without reading the matrix again
   if (same_pattern && A_) {
     // a Picard iteration: the pairs are those of the last call, only the values change
     PetscCall(updateMatrixValues(rows_, A_));
@@ -208,7 +209,7 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
   }
   const std::vector<PetscInt> *rows_before =
       same_pattern ? &same_rows : (ctx.rows_before.empty() ? nullptr : &ctx.rows_before);
-  PetscCall(solver_.setOperator(A_, false, rows_before));
+  PetscCall(solver_.setOperator(A_, false, rows_before, &stats));
   const int dim = ctx.config->dim;
   std::vector<Vec> b(dim), x(dim);
   Vec residual;

@@ -18,6 +18,14 @@ namespace granular_isph {
 // block holds the columns in [first, end) of setColumnRange (stored as column - first), the off-diagonal
 // block every other column (global). An entry goes to its row's scratch with add(); endRow sorts the row,
 // merges repeated columns and appends it to the two blocks, so the rows reach PETSc without a copy.
+// Two properties of this rank's rows, gathered by endRow while a row is in cache (the matrix need not be
+// read again for them), in the order PETSc's MatNorm and dominanceMargin sum: the diagonal block's
+// entries, then the off-diagonal block's.
+struct RowStats {
+  PetscReal max_abs_row_sum = 0.0;       // |A|_inf of these rows
+  PetscReal min_margin = PETSC_MAX_REAL; // min (a_ii - sum_{j != i} |a_ij|) / a_ii, -1 where a_ii <= 0
+};
+
 struct RowBuffer {
   std::vector<PetscInt> di{0}, dj, oi{0}, oj;
   std::vector<PetscScalar> da, oa;
@@ -37,6 +45,7 @@ struct RowBuffer {
     oa.clear();
     row_cols_.clear();
     row_vals_.clear();
+    stats_ = RowStats{};
   }
   void add(PetscInt col, PetscScalar v) {
     row_cols_.push_back(col);
@@ -53,6 +62,9 @@ struct RowBuffer {
     da.reserve(entries);
   }
   PetscInt numRows() const { return static_cast<PetscInt>(di.size()) - 1; }
+  // of the rows closed since clear(); valid for the matrix when assembleMatrix takes the arrays as they
+  // are (column range = the rank's rows)
+  const RowStats &stats() const { return stats_; }
   // Row k as (global column, value), ascending.
   void row(PetscInt k, std::vector<PetscInt> *cols, std::vector<PetscScalar> *vals) const;
 
@@ -60,6 +72,7 @@ private:
   // at most this many descents: endRow sorts by insertion (nearly sorted rows), else by std::sort
   static constexpr std::size_t kFewDescents = 16;
   PetscInt first_ = 0, end_ = PETSC_MAX_INT;
+  RowStats stats_;
   // the open row, and endRow's sort buffers, kept to avoid mallocs (columns are non-negative 32-bit)
   std::vector<PetscInt> row_cols_;
   std::vector<PetscScalar> row_vals_;
@@ -134,8 +147,11 @@ public:
   // Sets a new operator (the preconditioner is rebuilt once for it, or reused: setReuse). rows_before:
   // for every local row, the global row it had in the operator of the previous call (< 0: none);
   // null: unknown (the preconditioner is rebuilt).
+  // stats: those of A's local rows (RowBuffer::stats), so that A is not read again for its dominance
+  // margin and norm; null: they are computed from A.
   PetscErrorCode setOperator(Mat A, bool constant_null_space,
-                             const std::vector<PetscInt> *rows_before = nullptr);
+                             const std::vector<PetscInt> *rows_before = nullptr,
+                             const RowStats *stats = nullptr);
   // Whether the last setOperator built a new preconditioner (always true without reuse).
   bool rebuiltPreconditioner() const { return rebuilt_; }
   // The absolute residual a solve accepts for a solution of size |reference| (see solve): rtol s
@@ -170,7 +186,8 @@ private:
   PetscInt local_rows_ = -1, global_rows_ = -1;
   Mat op_ = nullptr;
   PetscReal op_norm_ = -1.0;
-  Mat pc_mat_ = nullptr; // the nearest-pair surrogate, when used
+  PetscReal op_norm_local_ = -1.0; // this rank's part of |A|_inf from the rows, < 0: unknown
+  Mat pc_mat_ = nullptr;           // the nearest-pair surrogate, when used
   PcMatrix pc_matrix_ = PcMatrix::Full;
   double pc_matrix_threshold_ = 0.4;
   double jacobi_margin_ = 0.0;
