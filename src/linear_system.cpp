@@ -28,9 +28,13 @@ const LinearSystemEvents &events() {
 } // namespace
 
 void RowBuffer::endRow() {
-  std::vector<PetscInt> &cols = row_cols_;
-  std::vector<PetscScalar> &vals = row_vals_;
-  const std::size_t end = cols.size();
+  // the open row is the tail of the diagonal block's arrays, with global columns: sorted and merged in
+  // place, then its columns outside the range move to the off-diagonal block (only rows next to
+  // another rank's particles have any)
+  const std::size_t begin = static_cast<std::size_t>(di.back());
+  PetscInt *cols = dj.data() + begin;
+  PetscScalar *vals = da.data() + begin;
+  const std::size_t end = dj.size() - begin;
   std::size_t descents = 0;
   for (std::size_t e = 1; e < end; ++e) descents += cols[e - 1] >= cols[e];
   std::size_t out = end;
@@ -65,7 +69,7 @@ void RowBuffer::endRow() {
     scratch_.clear();
     for (std::size_t e = 0; e < end; ++e) scratch_.push_back((static_cast<std::uint64_t>(cols[e]) << 32) | e);
     std::sort(scratch_.begin(), scratch_.end());
-    values_.assign(vals.begin(), vals.end());
+    values_.assign(vals, vals + end);
     out = 0;
     for (const std::uint64_t key : scratch_) {
       const auto c = static_cast<PetscInt>(key >> 32);
@@ -83,15 +87,16 @@ void RowBuffer::endRow() {
   std::size_t lo = 0, hi = out;
   while (lo < out && cols[lo] < first_) ++lo;
   while (hi > lo && cols[hi - 1] >= end_) --hi;
-  const auto at = [](auto &v, std::size_t e) { return v.begin() + static_cast<std::ptrdiff_t>(e); };
-  oj.insert(oj.end(), cols.begin(), at(cols, lo));
-  oa.insert(oa.end(), vals.begin(), at(vals, lo));
-  const std::size_t d0 = dj.size();
-  dj.insert(dj.end(), at(cols, lo), at(cols, hi));
-  da.insert(da.end(), at(vals, lo), at(vals, hi));
-  for (std::size_t e = d0; e < dj.size(); ++e) dj[e] -= first_;
-  oj.insert(oj.end(), at(cols, hi), at(cols, out));
-  oa.insert(oa.end(), at(vals, hi), at(vals, out));
+  oj.insert(oj.end(), cols, cols + lo);
+  oa.insert(oa.end(), vals, vals + lo);
+  oj.insert(oj.end(), cols + hi, cols + out);
+  oa.insert(oa.end(), vals + hi, vals + out);
+  for (std::size_t e = lo; e < hi; ++e) {
+    cols[e - lo] = cols[e] - first_;
+    vals[e - lo] = vals[e];
+  }
+  dj.resize(begin + (hi - lo));
+  da.resize(begin + (hi - lo));
   // |row| sum and dominance margin, in the order of MatNorm / dominanceMargin (diagonal block, then
   // off-diagonal block); the diagonal is the local column of this row
   const PetscInt k = numRows();
@@ -108,8 +113,6 @@ void RowBuffer::endRow() {
   stats_.min_margin = std::min(stats_.min_margin, diag > 0 ? (diag - off) / diag : -1.0);
   di.push_back(static_cast<PetscInt>(dj.size()));
   oi.push_back(static_cast<PetscInt>(oj.size()));
-  cols.clear();
-  vals.clear();
 }
 
 void RowBuffer::row(PetscInt k, std::vector<PetscInt> *cols, std::vector<PetscScalar> *vals) const {

@@ -16,8 +16,9 @@ namespace granular_isph {
 
 // Rows of this rank in the split CSR form PETSc takes (MatCreateMPIAIJWithSplitArrays): the diagonal
 // block holds the columns in [first, end) of setColumnRange (stored as column - first), the off-diagonal
-// block every other column (global). An entry goes to its row's scratch with add(); endRow sorts the row,
-// merges repeated columns and appends it to the two blocks, so the rows reach PETSc without a copy.
+// block every other column (global). add() appends to the open row (at the end of the diagonal block);
+// endRow sorts it in place, merges repeated columns and moves the columns outside the range to the
+// off-diagonal block, so the rows reach PETSc without a copy.
 // Two properties of this rank's rows, gathered by endRow while a row is in cache (the matrix need not be
 // read again for them), in the order PETSc's MatNorm and dominanceMargin sum: the diagonal block's
 // entries, then the off-diagonal block's.
@@ -43,23 +44,22 @@ struct RowBuffer {
     oj.clear();
     da.clear();
     oa.clear();
-    row_cols_.clear();
-    row_vals_.clear();
     stats_ = RowStats{};
   }
   void add(PetscInt col, PetscScalar v) {
-    row_cols_.push_back(col);
-    row_vals_.push_back(v);
+    dj.push_back(col);
+    da.push_back(v);
   }
   // Closes the current row: sorts it by column and merges repeated columns (periodic images can
   // repeat one).
   void endRow();
-  // Room for `rows` rows of about `entries` entries in total (avoids regrowth during assembly).
+  // Room for `rows` rows of about `entries` off-diagonal entries in total, and their diagonals (avoids
+  // regrowth during assembly).
   void reserve(std::size_t rows, std::size_t entries) {
     di.reserve(rows + 1);
     oi.reserve(rows + 1);
-    dj.reserve(entries);
-    da.reserve(entries);
+    dj.reserve(entries + rows);
+    da.reserve(entries + rows);
   }
   PetscInt numRows() const { return static_cast<PetscInt>(di.size()) - 1; }
   // of the rows closed since clear(); valid for the matrix when assembleMatrix takes the arrays as they
@@ -73,9 +73,7 @@ private:
   static constexpr std::size_t kFewDescents = 16;
   PetscInt first_ = 0, end_ = PETSC_MAX_INT;
   RowStats stats_;
-  // the open row, and endRow's sort buffers, kept to avoid mallocs (columns are non-negative 32-bit)
-  std::vector<PetscInt> row_cols_;
-  std::vector<PetscScalar> row_vals_;
+  // endRow's sort buffers, kept to avoid mallocs (columns are non-negative 32-bit PetscInt)
   std::vector<std::uint64_t> scratch_;
   std::vector<PetscScalar> values_;
 };

@@ -51,7 +51,7 @@ private:
   MPI_Comm comm_ = MPI_COMM_NULL;
   LinearSolver solver_;
   Mat A_ = nullptr;
-  RowBuffer rows_; // its arrays go to the matrix; the row scratch is kept
+  RowBuffer rows_; // its arrays go to the matrix; the sort buffers are kept
   PetscBool user_ksp_type_ = PETSC_FALSE;
 };
 
