@@ -41,6 +41,10 @@ void shiftParticles(const IsphContext &ctx, double dt, std::vector<double> *shif
   const double cap = c.shifting_max * c.dx;
   shift->assign(3 * s.numOwned(), 0.0);
   const double *surface_normal = s.real(ctx.f->surface_normal);
+  // the hot loop's arrays in locals (ctx's accessors reload them through the store for every pair)
+  const double *x = s.real(ctx.f->position), *W = p.w.data(), *F = p.f.data();
+  const std::int64_t *kind = s.integer(ctx.f->kind);
+  const int *neighbour = p.j.data();
   for (std::size_t k = 0; k < ctx.fluid.size(); ++k) {
     const std::size_t i = ctx.fluid[k];
     // surface particles shift along their surface; particles within a support of the surface along
@@ -48,20 +52,21 @@ void shiftParticles(const IsphContext &ctx, double dt, std::vector<double> *shif
     const double *n = surface[i] > 0.5 ? &surface_normal[3 * i] : nullptr;
     double nearest = std::numeric_limits<double>::max();
     double gc[3] = {0, 0, 0};
+    const bool interior = surface[i] < 0.5;
     for (auto e = p.begin(i); e < p.end(i); ++e) {
-      const int j = p.j[e];
-      if (surface[i] < 0.5 && ctx.isFluid(j) && surface[j] > 0.5) {
-        double xij[3];
-        const double r2 = ctx.pair(i, j, xij);
-        if (r2 < nearest) {
-          nearest = r2;
-          n = &surface_normal[3 * static_cast<std::size_t>(j)];
-        }
+      const auto j = static_cast<std::size_t>(neighbour[e]);
+      // as ctx.pair
+      double xij[3], r2 = 0.0;
+      for (int a = 0; a < 3; ++a) {
+        xij[a] = x[3 * i + a] - x[3 * j + a];
+        r2 += xij[a] * xij[a];
       }
-      double xij[3];
-      ctx.pair(i, j, xij);
-      const double ratio = p.w[e] / w_dx;
-      const double weight = V * (1.0 + R * ratio * ratio * ratio * ratio) * p.f[e];
+      if (interior && kind[j] == kFluid && surface[j] > 0.5 && r2 < nearest) {
+        nearest = r2;
+        n = &surface_normal[3 * j];
+      }
+      const double ratio = W[e] / w_dx;
+      const double weight = V * (1.0 + R * ratio * ratio * ratio * ratio) * F[e];
       for (int a = 0; a < 3; ++a) gc[a] += weight * xij[a];
     }
     if (n) {
