@@ -29,18 +29,25 @@ const LinearSystemEvents &events() {
 } // namespace
 
 void RowBuffer::endRow() {
-  const std::size_t begin = static_cast<std::size_t>(offsets.back()), end = cols.size();
+  // the open row is the tail of the diagonal block's arrays, with global columns: sorted and merged in
+  // place, then its columns outside the range move to the off-diagonal block (only rows next to
+  // another rank's particles have any)
+  const std::size_t begin = static_cast<std::size_t>(di.back());
+  PetscInt *cols = dj.data() + begin;
+  PetscScalar *vals = da.data() + begin;
+  const std::size_t end = dj.size() - begin;
   std::size_t descents = 0;
-  for (std::size_t e = begin + 1; e < end; ++e) descents += cols[e - 1] >= cols[e];
+  for (std::size_t e = 1; e < end; ++e) descents += cols[e - 1] >= cols[e];
+  std::size_t out = end;
   if (descents > 0 && descents <= kFewDescents) {
     // Nearly sorted (the neighbour list gives owned columns in ascending order; the diagonal, added
     // last, and ghost columns are out of place): a stable insertion sort costs the row length plus the
     // moves, far less than a general sort.
-    for (std::size_t e = begin + 1; e < end; ++e) {
+    for (std::size_t e = 1; e < end; ++e) {
       const PetscInt c = cols[e];
       const PetscScalar v = vals[e];
       std::size_t k = e;
-      for (; k > begin && cols[k - 1] > c; --k) {
+      for (; k > 0 && cols[k - 1] > c; --k) {
         cols[k] = cols[k - 1];
         vals[k] = vals[k - 1];
       }
@@ -48,9 +55,9 @@ void RowBuffer::endRow() {
       vals[k] = v;
     }
     // repeated columns (equal neighbours through two periodic images), summed in the order added
-    std::size_t out = begin;
-    for (std::size_t e = begin; e < end; ++e) {
-      if (out > begin && cols[out - 1] == cols[e]) {
+    out = 0;
+    for (std::size_t e = 0; e < end; ++e) {
+      if (out > 0 && cols[out - 1] == cols[e]) {
         vals[out - 1] += vals[e];
       } else {
         cols[out] = cols[e];
@@ -58,20 +65,17 @@ void RowBuffer::endRow() {
         ++out;
       }
     }
-    cols.resize(out);
-    vals.resize(out);
   } else if (descents > 0) {
     // sort keys (column, position) packed in one integer: cheap compares, the values follow by position
     scratch_.clear();
-    for (std::size_t e = begin; e < end; ++e)
-      scratch_.push_back((static_cast<std::uint64_t>(cols[e]) << 32) | (e - begin));
+    for (std::size_t e = 0; e < end; ++e) scratch_.push_back((static_cast<std::uint64_t>(cols[e]) << 32) | e);
     std::sort(scratch_.begin(), scratch_.end());
-    values_.assign(vals.begin() + static_cast<std::ptrdiff_t>(begin), vals.end());
-    std::size_t out = begin;
+    values_.assign(vals, vals + end);
+    out = 0;
     for (const std::uint64_t key : scratch_) {
       const auto c = static_cast<PetscInt>(key >> 32);
       const PetscScalar v = values_[key & 0xffffffffu];
-      if (out > begin && cols[out - 1] == c) {
+      if (out > 0 && cols[out - 1] == c) {
         vals[out - 1] += v;
       } else {
         cols[out] = c;
@@ -79,14 +83,55 @@ void RowBuffer::endRow() {
         ++out;
       }
     }
-    cols.resize(out);
-    vals.resize(out);
   }
-  offsets.push_back(static_cast<PetscInt>(cols.size()));
+  // sorted: the columns below the range, in it, above it
+  std::size_t lo = 0, hi = out;
+  while (lo < out && cols[lo] < first_) ++lo;
+  while (hi > lo && cols[hi - 1] >= end_) --hi;
+  oj.insert(oj.end(), cols, cols + lo);
+  oa.insert(oa.end(), vals, vals + lo);
+  oj.insert(oj.end(), cols + hi, cols + out);
+  oa.insert(oa.end(), vals + hi, vals + out);
+  for (std::size_t e = lo; e < hi; ++e) {
+    cols[e - lo] = cols[e] - first_;
+    vals[e - lo] = vals[e];
+  }
+  dj.resize(begin + (hi - lo));
+  da.resize(begin + (hi - lo));
+  // |row| sum and dominance margin, in the order of MatNorm / dominanceMargin (diagonal block, then
+  // off-diagonal block); the diagonal is the local column of this row
+  const PetscInt k = numRows();
+  PetscReal sum = 0.0, diag = 0.0, off = 0.0;
+  for (std::size_t e = static_cast<std::size_t>(di.back()); e < dj.size(); ++e) {
+    sum += std::fabs(da[e]);
+    (dj[e] == k ? diag : off) += std::fabs(da[e]);
+  }
+  for (std::size_t e = static_cast<std::size_t>(oi.back()); e < oj.size(); ++e) {
+    sum += std::fabs(oa[e]);
+    off += std::fabs(oa[e]);
+  }
+  stats_.max_abs_row_sum = std::max(stats_.max_abs_row_sum, sum);
+  stats_.min_margin = std::min(stats_.min_margin, diag > 0 ? (diag - off) / diag : -1.0);
+  di.push_back(static_cast<PetscInt>(dj.size()));
+  oi.push_back(static_cast<PetscInt>(oj.size()));
+}
+
+void RowBuffer::row(PetscInt k, std::vector<PetscInt> *cols, std::vector<PetscScalar> *vals) const {
+  cols->clear();
+  vals->clear();
+  PetscInt d = di[k], o = oi[k];
+  // merge the two sorted blocks: off-diagonal columns below the range come first
+  while (d < di[k + 1] || o < oi[k + 1]) {
+    const bool take_o = o < oi[k + 1] && (d == di[k + 1] || oj[o] < dj[d] + first_);
+    cols->push_back(take_o ? oj[o] : dj[d] + first_);
+    vals->push_back(take_o ? oa[o++] : da[d++]);
+  }
 }
 
 namespace {
 // CSR arrays handed to PETSc without a copy; they live as long as the matrix (freed by its container).
+// (Recycling a destroyed matrix's arrays for the next one was tried: in runs of 5 to 10 steps the
+// kernel's zeroing of the recycled sets' pages cost more than fresh allocations; docs/performance.md.)
 struct CsrArrays {
   std::vector<PetscInt> di, dj, oi, oj;
   std::vector<PetscScalar> da, oa;
@@ -122,39 +167,52 @@ PetscErrorCode matrixFromCsr(MPI_Comm comm, PetscInt n, CsrArrays *csr, Mat *A) 
 }
 } // namespace
 
-PetscErrorCode assembleMatrix(MPI_Comm comm, const RowBuffer &rows, Mat *A) {
+PetscErrorCode assembleMatrix(MPI_Comm comm, RowBuffer *rows, Mat *A) {
   PetscFunctionBeginUser;
   PetscCall(PetscLogEventBegin(events().assemble, 0, 0, 0, 0));
-  const PetscInt n = rows.numRows();
+  const PetscInt n = rows->numRows();
   PetscInt rstart = 0;
   PetscCallMPI(MPI_Exscan(&n, &rstart, 1, MPIU_INT, MPI_SUM, comm));
   int rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   if (rank == 0) rstart = 0;
   const PetscInt rend = rstart + n;
-  // The rows are sorted and unique (endRow), so they are already the CSR arrays of the diagonal block
-  // (local columns) and the off-diagonal block (global columns): PETSc takes them as they are, without
-  // the per-entry search of MatSetValues (which was about 15 % of a step).
   auto *csr = new CsrArrays;
-  const std::size_t nnz = rows.cols.size();
-  csr->di.resize(n + 1);
-  csr->oi.resize(n + 1);
-  csr->dj.reserve(nnz);
-  csr->da.reserve(nnz);
-  csr->di[0] = csr->oi[0] = 0;
-  for (PetscInt k = 0; k < n; ++k) {
-    for (PetscInt e = rows.offsets[k]; e < rows.offsets[k + 1]; ++e) {
-      const PetscInt c = rows.cols[e];
-      if (c >= rstart && c < rend) {
-        csr->dj.push_back(c - rstart);
-        csr->da.push_back(rows.vals[e]);
-      } else {
-        csr->oj.push_back(c);
-        csr->oa.push_back(rows.vals[e]);
+  int size;
+  PetscCallMPI(MPI_Comm_size(comm, &size));
+  // The rows are sorted and unique (endRow). Split on this rank's rows, they are the matrix's arrays:
+  // PETSc takes them as they are (without the per-entry search of MatSetValues, which was about 15 % of
+  // a step), and the buffer is left with empty arrays. On one rank every column is local.
+  const bool split_here = n == 0 || (rows->firstColumn() == rstart &&
+                                     (rows->endColumn() == rend || (size == 1 && rows->oj.empty())));
+  if (split_here) {
+    std::swap(csr->di, rows->di);
+    std::swap(csr->dj, rows->dj);
+    std::swap(csr->da, rows->da);
+    std::swap(csr->oi, rows->oi);
+    std::swap(csr->oj, rows->oj);
+    std::swap(csr->oa, rows->oa);
+    rows->clear();
+  } else {
+    csr->di.assign(1, 0);
+    csr->oi.assign(1, 0);
+    std::vector<PetscInt> cols;
+    std::vector<PetscScalar> vals;
+    for (PetscInt k = 0; k < n; ++k) {
+      rows->row(k, &cols, &vals);
+      for (std::size_t e = 0; e < cols.size(); ++e) {
+        const PetscInt c = cols[e];
+        if (c >= rstart && c < rend) {
+          csr->dj.push_back(c - rstart);
+          csr->da.push_back(vals[e]);
+        } else {
+          csr->oj.push_back(c);
+          csr->oa.push_back(vals[e]);
+        }
       }
+      csr->di.push_back(static_cast<PetscInt>(csr->dj.size()));
+      csr->oi.push_back(static_cast<PetscInt>(csr->oj.size()));
     }
-    csr->di[k + 1] = static_cast<PetscInt>(csr->dj.size());
-    csr->oi[k + 1] = static_cast<PetscInt>(csr->oj.size());
   }
   PetscCall(matrixFromCsr(comm, n, csr, A));
   PetscCall(PetscLogEventEnd(events().assemble, 0, 0, 0, 0));
@@ -324,9 +382,12 @@ PetscErrorCode updateMatrixValues(const RowBuffer &rows, Mat A) {
   PetscCheck(rend - rstart == rows.numRows(), PETSC_COMM_SELF, PETSC_ERR_ARG_SIZ,
              "updateMatrixValues: %d rows for a matrix of %d local rows", static_cast<int>(rows.numRows()),
              static_cast<int>(rend - rstart));
+  std::vector<PetscInt> cols;
+  std::vector<PetscScalar> vals;
   for (PetscInt k = 0; k < rows.numRows(); ++k) {
-    const PetscInt row = rstart + k, begin = rows.offsets[k];
-    PetscCall(MatSetValues(A, 1, &row, rows.offsets[k + 1] - begin, &rows.cols[begin], &rows.vals[begin],
+    const PetscInt row = rstart + k;
+    rows.row(k, &cols, &vals);
+    PetscCall(MatSetValues(A, 1, &row, static_cast<PetscInt>(cols.size()), cols.data(), vals.data(),
                            INSERT_VALUES));
   }
   PetscCall(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
@@ -393,7 +454,7 @@ PetscErrorCode LinearSolver::setUp(MPI_Comm comm, const std::string &prefix, KSP
 }
 
 PetscErrorCode LinearSolver::setOperator(Mat A, bool constant_null_space,
-                                         const std::vector<PetscInt> *rows_before) {
+                                         const std::vector<PetscInt> *rows_before, const RowStats *stats) {
   PetscFunctionBeginUser;
   if (null_space_) PetscCall(MatNullSpaceDestroy(&null_space_));
   if (constant_null_space) {
@@ -410,9 +471,14 @@ PetscErrorCode LinearSolver::setOperator(Mat A, bool constant_null_space,
   global_rows_ = M;
   op_ = A;
   op_norm_ = -1.0; // |A|_inf, computed at the first solve with this operator and kept for the others
+  op_norm_local_ = stats ? stats->max_abs_row_sum : -1.0;
   if (jacobi_margin_ > 0 && !user_pc_type_) {
     PetscReal margin;
-    PetscCall(dominanceMargin(A, &margin));
+    if (stats)
+      PetscCallMPI(MPI_Allreduce(&stats->min_margin, &margin, 1, MPIU_REAL, MPI_MIN,
+                                 PetscObjectComm(reinterpret_cast<PetscObject>(A))));
+    else
+      PetscCall(dominanceMargin(A, &margin));
     const bool jacobi = margin >= jacobi_margin_;
     // (the PetscInfo macro casts old-style, which -Werror refuses)
     PetscCall(PetscInfo_Private(
@@ -633,8 +699,13 @@ PetscErrorCode LinearSolver::residualFloor(PetscReal reference_norm, double oper
   PetscReal rtol, atol;
   PetscCall(KSPGetTolerances(ksp_, &rtol, &atol, nullptr, nullptr));
   if (user_atol_ < 0) user_atol_ = atol; // solve() overwrites the KSP's atol with the floor
-  if (operator_scale <= 0 && op_norm_ < 0 && reference_norm > 0)
-    PetscCall(MatNorm(op_, NORM_INFINITY, &op_norm_));
+  if (operator_scale <= 0 && op_norm_ < 0 && reference_norm > 0) {
+    if (op_norm_local_ >= 0)
+      PetscCallMPI(MPI_Allreduce(&op_norm_local_, &op_norm_, 1, MPIU_REAL, MPI_MAX,
+                                 PetscObjectComm(reinterpret_cast<PetscObject>(op_))));
+    else
+      PetscCall(MatNorm(op_, NORM_INFINITY, &op_norm_));
+  }
   const PetscReal scale =
       reference_norm > 0 ? (operator_scale > 0 ? operator_scale : op_norm_) * reference_norm : 0.0;
   *floor = std::max(user_atol_, rtol * scale);

@@ -2,6 +2,7 @@
 
 #include "granular_isph/boundary.hpp"
 #include "granular_isph/errors.hpp"
+#include "granular_isph/logging.hpp"
 #include "granular_isph/viscous_stress.hpp"
 
 #include <algorithm>
@@ -75,19 +76,37 @@ void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std
   const double V = ctx.volume;
   rows->clear();
   rows->reserve(ctx.fluid.size(), p.j.size());
+  const PetscInt first = ctx.fluid.empty() ? 0 : static_cast<PetscInt>(row[ctx.fluid[0]]);
+  rows->setColumnRange(first, first + static_cast<PetscInt>(ctx.fluid.size()));
   rhs->assign(3 * ctx.fluid.size(), 0.0);
   if (diagonal_shift) diagonal_shift->assign(dim * ctx.fluid.size(), 0.0);
+  // the hot loop's arrays in locals: the row buffer's stores would make the compiler reload them
+  // through ctx for every pair
+  const std::int64_t *kind = s.integer(ctx.f->kind);
+  const int *neighbour = p.j.data();
+  const double *F = p.f.data();
+  const double laplacian_scale = ctx.laplacian_scale, eta2 = ctx.eta2;
   for (std::size_t k = 0; k < ctx.fluid.size(); ++k) {
     const std::size_t i = ctx.fluid[k];
     // wall sums of the tangential term dt a beta (I - n n)(v_i - v_w): its diagonal part per component,
     // and the cross-component part, which goes to the right-hand side with the lagged velocity
     double diag = 1.0, wall[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}}, wall_rhs[3] = {0, 0, 0};
     double implicit[3] = {0, 0, 0}; // the implicit diagonal D of the wall term per component
-    for (auto e = p.begin(i); e < p.end(i); ++e) {
-      const int j = p.j[e];
-      double xij[3];
-      const double a = ctx.pairNu(i, j) * ctx.laplacianWeight(e, ctx.pair(i, j, xij));
-      if (ctx.isFluid(j)) {
+    const std::int64_t begin = p.begin(i), end = p.end(i);
+    for (auto e = begin; e < end; ++e) {
+      const int j = neighbour[e];
+      // as ctx.pair, ctx.laplacianWeight and ctx.pairNu
+      double xij[3], r2 = 0.0;
+      for (int a = 0; a < 3; ++a) {
+        xij[a] = x[3 * i + a] - x[3 * static_cast<std::size_t>(j) + a];
+        r2 += xij[a] * xij[a];
+      }
+      const bool fluid = kind[j] == kFluid;
+      const double nu_ij = !ctx.viscosity ? c.nu
+                           : fluid ? pairViscosity(c.rheo.viscosity_mean, ctx.viscosity[i], ctx.viscosity[j])
+                                   : ctx.viscosity[i];
+      const double a = nu_ij * (-2.0 * laplacian_scale * V * F[e] * r2 / (r2 + eta2));
+      if (fluid) {
         diag += dt * a;
         rows->add(static_cast<PetscInt>(row[j]), -V * dt * a);
       } else if (no_slip) {
@@ -204,15 +223,17 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
     PetscFunctionReturn(0);
   }
   grad_nu_.clear();
-  RowBuffer rows;
   std::vector<double> rhs, shift;
-  assembleViscousRows(ctx, dt, &rows, &rhs, &shift);
+  PetscCall(PetscLogEventBegin(stepEvents().visc_rows, 0, 0, 0, 0));
+  assembleViscousRows(ctx, dt, &rows_, &rhs, &shift);
+  PetscCall(PetscLogEventEnd(stepEvents().visc_rows, 0, 0, 0, 0));
+  const RowStats stats = rows_.stats(); // the dominance margin, without reading the matrix again
   if (same_pattern && A_) {
     // a Picard iteration: the pairs are those of the last call, only the values change
-    PetscCall(updateMatrixValues(rows, A_));
+    PetscCall(updateMatrixValues(rows_, A_));
   } else {
     if (A_) PetscCall(MatDestroy(&A_));
-    PetscCall(assembleMatrix(comm_, rows, &A_));
+    PetscCall(assembleMatrix(comm_, &rows_, &A_));
     ++pattern_;
   }
   // a Picard iteration keeps the rows of the last call
@@ -224,7 +245,7 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
   }
   const std::vector<PetscInt> *rows_before =
       same_pattern ? &same_rows : (ctx.rows_before.empty() ? nullptr : &ctx.rows_before);
-  PetscCall(solver_.setOperator(A_, false, rows_before));
+  PetscCall(solver_.setOperator(A_, false, rows_before, &stats));
   const int dim = ctx.config->dim;
   // component d's operator is A_d = A_ + diag(s_d), s_d = D_d - D_0 (assembleViscousRows; s_0 = 0)
   std::vector<Vec> b(dim), x(dim), s_d(dim);
@@ -359,7 +380,7 @@ PetscErrorCode ViscousSolver::predictCoupled(const IsphContext &ctx, double dt, 
     PetscCall(updateMatrixValues(rows, coupled_));
   } else {
     if (coupled_) PetscCall(MatDestroy(&coupled_));
-    PetscCall(assembleMatrix(comm_, rows, &coupled_));
+    PetscCall(assembleMatrix(comm_, &rows, &coupled_));
   }
   // BoomerAMG from the whole coupled matrix: from its Laplacian part alone GMRES stagnated at step 1
   // of the column collapse (docs/theory.md 10.3)

@@ -157,7 +157,7 @@ TEST_P(IsphMatrices, WallTermIsTangentialAndLagsNothingAtAxisWalls) {
   // row, sits on the support's edge): 2 x 2 x 30 in 2D, 2 x 2 x 15 x 10 in 3D
   EXPECT_EQ(total_wall_rows, dim == 2 ? 120 : 600);
   Mat A;
-  ASSERT_EQ(assembleMatrix(PETSC_COMM_WORLD, rows, &A), 0);
+  ASSERT_EQ(assembleMatrix(PETSC_COMM_WORLD, &rows, &A), 0);
   for (int d = 0; d < dim; ++d) {
     Mat Ad;
     Vec diagonal;
@@ -207,7 +207,7 @@ TEST_P(VariableViscosityMatrix, StaysASymmetricMMatrix) {
   std::vector<double> rhs;
   assembleViscousRows(ctx, c.dt, &rows, &rhs);
   Mat A;
-  ASSERT_EQ(assembleMatrix(PETSC_COMM_WORLD, rows, &A), 0);
+  ASSERT_EQ(assembleMatrix(PETSC_COMM_WORLD, &rows, &A), 0);
   PetscBool symmetric = PETSC_FALSE;
   ASSERT_EQ(MatIsSymmetric(A, 1e-10, &symmetric), 0);
   EXPECT_TRUE(symmetric);

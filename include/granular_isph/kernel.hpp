@@ -8,6 +8,9 @@
 // integrates to 1 (equivalently: the standard kernel with smoothing length kappa h / 2).
 #include "granular_isph/config.hpp"
 
+#include <cmath>
+#include <cstddef>
+
 namespace granular_isph {
 
 class Kernel {
@@ -34,7 +37,7 @@ public:
   double gradientFactor(double r) const {
     const double q = r / h_eff_;
     if (q >= 2.0) return 0.0;
-    const double inv_h2 = 1.0 / (h_eff_ * h_eff_);
+    const double inv_h2 = inv_h2_;
     if (type_ == KernelType::WendlandC2) {
       // dW/dq = -5 q (1 - q/2)^3, so (1/r) dW/dr = -5 (1 - q/2)^3 / h^2.
       const double t = 1.0 - 0.5 * q;
@@ -46,12 +49,47 @@ public:
     return -0.75 * alpha_ * t * t / q * inv_h2;
   }
 
+  // value(r) and gradientFactor(r) together, bit for bit the same: the neighbour search needs both
+  // for every pair, and they share q, t and the branches.
+  void valueAndGradientFactor(double r, double *w, double *f) const {
+    const double q = r / h_eff_;
+    if (q >= 2.0) {
+      *w = *f = 0.0;
+      return;
+    }
+    if (type_ == KernelType::WendlandC2) {
+      const double t = 1.0 - 0.5 * q;
+      *w = alpha_ * t * t * t * t * (2.0 * q + 1.0);
+      *f = -5.0 * alpha_ * t * t * t * inv_h2_;
+      return;
+    }
+    *w = value(r);
+    *f = gradientFactor(r);
+  }
+
+  // w[k] = W(r_k) and f[k] = F(r_k) for n squared distances r2[k] inside the support: the same bits as
+  // valueAndGradientFactor, in a loop without branches for Wendland C2, so that it vectorises.
+  void valuesAndGradientFactors(std::size_t n, const double *r2, double *w, double *f) const {
+    if (type_ != KernelType::WendlandC2) {
+      for (std::size_t k = 0; k < n; ++k) valueAndGradientFactor(std::sqrt(r2[k]), &w[k], &f[k]);
+      return;
+    }
+    const double alpha = alpha_, h_eff = h_eff_, inv_h2 = inv_h2_;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double q = std::sqrt(r2[k]) / h_eff;
+      const double t = 1.0 - 0.5 * q;
+      w[k] = alpha * t * t * t * t * (2.0 * q + 1.0);
+      f[k] = -5.0 * alpha * t * t * t * inv_h2;
+    }
+  }
+
 private:
   KernelType type_;
   int dim_;
   double h_, support_;
-  double h_eff_; // standard kernel's smoothing length (support = 2 h_eff)
-  double alpha_; // normalisation a_d
+  double h_eff_;  // standard kernel's smoothing length (support = 2 h_eff)
+  double alpha_;  // normalisation a_d
+  double inv_h2_; // 1 / h_eff^2
 };
 
 } // namespace granular_isph

@@ -14,42 +14,74 @@
 
 namespace granular_isph {
 
-// Rows of this rank: row k has columns cols[offsets[k] .. offsets[k+1]) with their values.
+// Rows of this rank in the split CSR form PETSc takes (MatCreateMPIAIJWithSplitArrays): the diagonal
+// block holds the columns in [first, end) of setColumnRange (stored as column - first), the off-diagonal
+// block every other column (global). add() appends to the open row (at the end of the diagonal block);
+// endRow sorts it in place, merges repeated columns and moves the columns outside the range to the
+// off-diagonal block, so the rows reach PETSc without a copy.
+// Two properties of this rank's rows, gathered by endRow while a row is in cache (the matrix need not be
+// read again for them), in the order PETSc's MatNorm and dominanceMargin sum: the diagonal block's
+// entries, then the off-diagonal block's.
+struct RowStats {
+  PetscReal max_abs_row_sum = 0.0;       // |A|_inf of these rows
+  PetscReal min_margin = PETSC_MAX_REAL; // min (a_ii - sum_{j != i} |a_ij|) / a_ii, -1 where a_ii <= 0
+};
+
 struct RowBuffer {
-  std::vector<PetscInt> offsets{0};
-  std::vector<PetscInt> cols;
-  std::vector<PetscScalar> vals;
+  std::vector<PetscInt> di{0}, dj, oi{0}, oj;
+  std::vector<PetscScalar> da, oa;
+  // Columns of this rank's rows (the diagonal block); by default all columns, first = 0.
+  void setColumnRange(PetscInt first, PetscInt end) {
+    first_ = first;
+    end_ = end;
+  }
+  PetscInt firstColumn() const { return first_; }
+  PetscInt endColumn() const { return end_; }
   void clear() {
-    offsets.assign(1, 0);
-    cols.clear();
-    vals.clear();
+    di.assign(1, 0);
+    oi.assign(1, 0);
+    dj.clear();
+    oj.clear();
+    da.clear();
+    oa.clear();
+    stats_ = RowStats{};
   }
   void add(PetscInt col, PetscScalar v) {
-    cols.push_back(col);
-    vals.push_back(v);
+    dj.push_back(col);
+    da.push_back(v);
   }
   // Closes the current row: sorts it by column and merges repeated columns (periodic images can
   // repeat one).
   void endRow();
-  // Room for `rows` rows of about `entries` entries in total (avoids regrowth during assembly).
+  // Room for `rows` rows of about `entries` off-diagonal entries in total, and their diagonals (avoids
+  // regrowth during assembly).
   void reserve(std::size_t rows, std::size_t entries) {
-    offsets.reserve(rows + 1);
-    cols.reserve(entries);
-    vals.reserve(entries);
+    di.reserve(rows + 1);
+    oi.reserve(rows + 1);
+    dj.reserve(entries + rows);
+    da.reserve(entries + rows);
   }
-  PetscInt numRows() const { return static_cast<PetscInt>(offsets.size()) - 1; }
+  PetscInt numRows() const { return static_cast<PetscInt>(di.size()) - 1; }
+  // of the rows closed since clear(); valid for the matrix when assembleMatrix takes the arrays as they
+  // are (column range = the rank's rows)
+  const RowStats &stats() const { return stats_; }
+  // Row k as (global column, value), ascending.
+  void row(PetscInt k, std::vector<PetscInt> *cols, std::vector<PetscScalar> *vals) const;
 
 private:
   // at most this many descents: endRow sorts by insertion (nearly sorted rows), else by std::sort
   static constexpr std::size_t kFewDescents = 16;
+  PetscInt first_ = 0, end_ = PETSC_MAX_INT;
+  RowStats stats_;
   // endRow's sort buffers, kept to avoid mallocs (columns are non-negative 32-bit PetscInt)
   std::vector<std::uint64_t> scratch_;
   std::vector<PetscScalar> values_;
 };
 
 // Creates an AIJ matrix of numRows() local rows from the rows (closed by endRow: sorted, unique
-// columns), handing their CSR arrays to PETSc without per-entry insertion.
-PetscErrorCode assembleMatrix(MPI_Comm comm, const RowBuffer &rows, Mat *A);
+// columns). When the buffer's column range is this rank's row range, its arrays become the matrix's
+// without a copy (the buffer is left empty); otherwise they are split again.
+PetscErrorCode assembleMatrix(MPI_Comm comm, RowBuffer *rows, Mat *A);
 
 // Refills the values of A, assembled by assembleMatrix from rows of the same pattern.
 PetscErrorCode updateMatrixValues(const RowBuffer &rows, Mat A);
@@ -116,8 +148,11 @@ public:
   // Sets a new operator (the preconditioner is rebuilt once for it, or reused: setReuse). rows_before:
   // for every local row, the global row it had in the operator of the previous call (< 0: none);
   // null: unknown (the preconditioner is rebuilt).
+  // stats: those of A's local rows (RowBuffer::stats), so that A is not read again for its dominance
+  // margin and norm; null: they are computed from A.
   PetscErrorCode setOperator(Mat A, bool constant_null_space,
-                             const std::vector<PetscInt> *rows_before = nullptr);
+                             const std::vector<PetscInt> *rows_before = nullptr,
+                             const RowStats *stats = nullptr);
   // Whether the last setOperator built a new preconditioner (always true without reuse).
   bool rebuiltPreconditioner() const { return rebuilt_; }
   // The absolute residual a solve accepts for a solution of size |reference| (see solve): rtol s
@@ -154,7 +189,8 @@ private:
   PetscInt local_rows_ = -1, global_rows_ = -1;
   Mat op_ = nullptr;
   PetscReal op_norm_ = -1.0;
-  Mat pc_mat_ = nullptr; // the nearest-pair surrogate, when used
+  PetscReal op_norm_local_ = -1.0; // this rank's part of |A|_inf from the rows, < 0: unknown
+  Mat pc_mat_ = nullptr;           // the nearest-pair surrogate, when used
   PcMatrix pc_matrix_ = PcMatrix::Full;
   double pc_matrix_threshold_ = 0.4;
   double jacobi_margin_ = 0.0;

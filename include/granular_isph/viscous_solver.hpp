@@ -69,6 +69,7 @@ private:
   MPI_Comm comm_ = MPI_COMM_NULL;
   LinearSolver solver_;
   Mat A_ = nullptr; // component 0's operator (the others: A_ plus their diagonal shift)
+  RowBuffer rows_;  // its arrays go to the matrix; the sort buffers are kept
   // BoomerAMG path: components 1 and 2 with their own operator and preconditioner (reused like
   // solver_'s); pattern_ counts A_'s patterns, component_pattern_ is the one they last saw
   LinearSolver component_solver_[2];
