@@ -63,6 +63,21 @@ double relativeDifference(Vec x, Vec y) {
   VecDestroy(&d);
   return nd / ny;
 }
+// PETSc's CG with Jacobi on A to the block solver's test (unpreconditioned norm, nonzero guess): the
+// reference each column of the block Jacobi-CG must reproduce
+KSP referenceJacobiCg(MPI_Comm comm, Mat A, double rtol) {
+  KSP ksp;
+  KSPCreate(comm, &ksp);
+  KSPSetType(ksp, KSPCG);
+  PC pc;
+  KSPGetPC(ksp, &pc);
+  PCSetType(pc, PCJACOBI);
+  KSPSetOperators(ksp, A, A);
+  KSPSetTolerances(ksp, rtol, 1e-50, 1e10, 1000);
+  KSPSetInitialGuessNonzero(ksp, PETSC_TRUE);
+  KSPSetNormType(ksp, KSP_NORM_UNPRECONDITIONED);
+  return ksp;
+}
 } // namespace
 
 TEST(BlockJacobiCg, EachColumnAsItsOwnJacobiCgSmallColumnToItsOwnTolerance) {
@@ -76,16 +91,7 @@ TEST(BlockJacobiCg, EachColumnAsItsOwnJacobiCgSmallColumnToItsOwnTolerance) {
     fill(b[c], scales[c], c);
     fill(x[c], 0.1 * scales[c], 2.0 * c); // a nonzero initial guess, as the viscous solve has
   }
-  KSP ksp;
-  KSPCreate(comm, &ksp);
-  KSPSetType(ksp, KSPCG);
-  PC pc;
-  KSPGetPC(ksp, &pc);
-  PCSetType(pc, PCJACOBI);
-  KSPSetOperators(ksp, A, A);
-  KSPSetTolerances(ksp, rtol, 1e-50, 1e10, 1000);
-  KSPSetInitialGuessNonzero(ksp, PETSC_TRUE);
-  KSPSetNormType(ksp, KSP_NORM_UNPRECONDITIONED);
+  KSP ksp = referenceJacobiCg(comm, A, rtol);
   std::vector<Vec> reference(3);
   std::vector<PetscInt> its(3);
   for (int c = 0; c < 3; ++c) {
@@ -150,16 +156,7 @@ TEST(BlockJacobiCg, PerColumnDiagonalShiftIsEachColumnsOwnOperator) {
     VecDuplicate(diagonal, &dc);
     VecWAXPY(dc, 1.0, diagonal, shift[c]);
     MatDiagonalSet(Ac, dc, INSERT_VALUES);
-    KSP ksp;
-    KSPCreate(comm, &ksp);
-    KSPSetType(ksp, KSPCG);
-    PC pc;
-    KSPGetPC(ksp, &pc);
-    PCSetType(pc, PCJACOBI);
-    KSPSetOperators(ksp, Ac, Ac);
-    KSPSetTolerances(ksp, rtol, 1e-50, 1e10, 1000);
-    KSPSetInitialGuessNonzero(ksp, PETSC_TRUE);
-    KSPSetNormType(ksp, KSP_NORM_UNPRECONDITIONED);
+    KSP ksp = referenceJacobiCg(comm, Ac, rtol);
     VecDuplicate(x[c], &reference[c]);
     VecCopy(x[c], reference[c]);
     ASSERT_EQ(KSPSolve(ksp, b[c], reference[c]), 0);
