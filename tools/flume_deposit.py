@@ -65,9 +65,11 @@ def summarise(output_dir, t_stop, drift_time, rest_speed):
     if math.isnan(t_stop):
         return out, rows
     start, end = nearest(rows, t_stop), nearest(rows, t_stop + drift_time)
+    spacing = float(np.median(np.diff([r["time"] for r in rows]))) if len(rows) > 1 else 0.0
     out.update({"slope_stop_deg": start["slope_deg"], "t_end": end["time"], "slope_end_deg": end["slope_deg"],
                 "slope_drift_deg": end["slope_deg"] - start["slope_deg"],
-                "reached_drift_time": end["time"] >= t_stop + drift_time - 1e-6})
+                # the outputs fall on the clock's steps, not exactly on t_stop + drift_time
+                "reached_drift_time": end["time"] >= t_stop + drift_time - 0.5 * spacing})
     return out, rows
 
 
