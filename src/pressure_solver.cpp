@@ -47,7 +47,7 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
   // once for both passes (the second then reads only these)
   enum class Neighbour : char { Interior, Surface, Wall };
   struct PairTerms {
-    double xij[3], g[3], cij;
+    double xij[3], g[3], cij, corrected; // c_ij (Morris) and c^_ij
     PetscInt column;
     Neighbour kind;
   };
@@ -90,25 +90,24 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
       div += V * dot3(dv, t.g);
     }
     if (!consistent) b[0] = b[1] = b[2] = 0.0;
+    // the weights c^_ij = c_ij - V b_i . (L_i grad W_ij), exact for linear p on any support
+    double fluid_sum = 0.0, unknown_abs = 0.0;
+    for (PairTerms &t : terms) {
+      t.corrected = t.cij - V * dot3(b, t.g);
+      if (t.kind == Neighbour::Wall) continue;
+      fluid_sum += t.corrected;
+      if (t.kind == Neighbour::Interior) unknown_abs += std::fabs(t.corrected);
+    }
     // The correction can turn weights negative where the support is badly truncated. In a row that
     // then loses diagonal dominance (sum of the fluid weights below the sum of |weights| of the
     // unknowns) the matrix can be singular: two sprayed particles near the flume's end wall formed a
     // 2 x 2 block with a zero eigenvalue and GMRES broke down at every dt (docs/theory.md 9.2). Such a
     // row keeps the Morris weights, which are positive.
-    if (consistent && !dirichlet) {
-      double sum = 0.0, unknown_abs = 0.0;
-      for (const PairTerms &t : terms) {
-        if (t.kind == Neighbour::Wall) continue;
-        const double cij = t.cij - V * dot3(b, t.g);
-        sum += cij;
-        if (t.kind == Neighbour::Interior) unknown_abs += std::fabs(cij);
-      }
-      if (sum < unknown_abs) b[0] = b[1] = b[2] = 0.0;
-    }
-    // pass 2: weights c^_ij = c_ij - V b_i . (L_i grad W_ij), exact for linear p on any support
+    const bool morris_row = consistent && !dirichlet && fluid_sum < unknown_abs;
+    // pass 2: the row from the stored terms
     for (std::size_t q = 0; q < terms.size(); ++q) {
       const PairTerms &t = terms[q];
-      const double cij = t.cij - V * dot3(b, t.g);
+      const double cij = morris_row ? t.cij : t.corrected;
       // wall pairs: p_w - p_i = rho0 g . (x_w - x_i) = -rho0 g . x_ij, known
       if (t.kind == Neighbour::Wall) {
         wall_term -= cij * rho0 * dot3(c.gravity.data(), t.xij);

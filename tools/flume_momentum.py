@@ -42,7 +42,10 @@ def _span_mean(times, values, t0, t1):
     return float((values[inside] * dt).sum() / dt.sum())
 
 
-def balance(output_dir):
+def read_run(output_dir):
+    """gx, the particle mass, one record per output (time, sand mass and x-momentum, the x-momentum of
+    each sand particle by id, the viscous x-force on the walls and on the structure: nan without
+    -output_wall_force), and the probe and steps.csv tables of a flume run."""
     with h5py.File(os.path.join(output_dir, "fields.h5"), "r") as f:
         opts = options_of(f)
         gx = float(opts["-gravity"].split(",")[0])
@@ -62,6 +65,11 @@ def balance(output_dir):
                          "struct_visc": float(wf[kind == 2, 0].sum()) if wf is not None else np.nan})
     probe = np.genfromtxt(os.path.join(output_dir, "probes", "flume_wall.csv"), delimiter=",", names=True)
     steps = np.genfromtxt(os.path.join(output_dir, "steps.csv"), delimiter=",", names=True)
+    return gx, m0, rows, probe, steps
+
+
+def balance(output_dir):
+    gx, _, rows, probe, steps = read_run(output_dir)
     guard_x = steps["contact_fx"] if "contact_fx" in steps.dtype.names else np.zeros(len(steps))
     t = np.array([r["time"] for r in rows])
     out = []
@@ -82,21 +90,10 @@ def balance(output_dir):
 
 def impulse_window(output_dir, window=None):
     """The impulse balance over a window of output times (see the module docstring)."""
-    with h5py.File(os.path.join(output_dir, "fields.h5"), "r") as f:
-        opts = options_of(f)
-        gx = float(opts["-gravity"].split(",")[0])
-        m0 = float(opts["-rho"]) * float(opts["-dx"]) ** int(opts["-dim"])
-        outs = []
-        for name in sorted(f["steps"].keys()):
-            g = f["steps"][name]
-            kind = g["kind"][...]
-            sand = kind == 0
-            wf = g["wall_force"][...] if "wall_force" in g else np.zeros((len(kind), 3))
-            outs.append((float(g.attrs["time"]), dict(zip(g["id"][...][sand].tolist(),
-                                                          (m0 * g["velocity"][...][sand, 0]).tolist())),
-                         float(wf[kind == 1, 0].sum()), float(wf[kind == 2, 0].sum())))
-    probe = np.genfromtxt(os.path.join(output_dir, "probes", "flume_wall.csv"), delimiter=",", names=True)
-    steps = np.genfromtxt(os.path.join(output_dir, "steps.csv"), delimiter=",", names=True)
+    gx, m0, rows, probe, steps = read_run(output_dir)
+    # without -output_wall_force the viscous wall impulses count as 0
+    outs = [(r["time"], r["ids"], float(np.nan_to_num(r["friction"])), float(np.nan_to_num(r["struct_visc"])))
+            for r in rows]
     t = np.array([o[0] for o in outs])
     if window is None:
         weight0 = len(outs[0][1]) * m0 * gx
