@@ -316,10 +316,6 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
       report->iterations += r[d].iterations;
       report->residual = std::max(report->residual, r[d].residual);
       PetscCall(VecDestroy(&reference[d]));
-      const PetscScalar *sol;
-      PetscCall(VecGetArrayRead(x[d], &sol));
-      for (PetscInt k = 0; k < nlocal; ++k) vs[3 * ctx.fluid[k] + d] = sol[k];
-      PetscCall(VecRestoreArrayRead(x[d], &sol));
     }
   }
   if (solve && !solver_.usingJacobi()) {
@@ -352,15 +348,18 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
       PetscCall(solver.solve(b[d], x[d], residual, "visc", ctx.step, &r, ctx.volume));
       report->iterations += r.iterations;
       report->residual = std::max(report->residual, r.residual);
+    }
+    component_pattern_ = pattern_;
+  }
+  for (int d = 0; d < dim; ++d) {
+    if (solve) {
       const PetscScalar *sol;
       PetscCall(VecGetArrayRead(x[d], &sol));
       for (PetscInt k = 0; k < nlocal; ++k) vs[3 * ctx.fluid[k] + d] = sol[k];
       PetscCall(VecRestoreArrayRead(x[d], &sol));
     }
-    component_pattern_ = pattern_;
-  }
-  for (int d = 0; d < dim; ++d)
     for (Vec *vec : {&b[d], &x[d], &s_d[d]}) PetscCall(VecDestroy(vec));
+  }
   PetscCall(VecDestroy(&residual));
   PetscFunctionReturn(0);
 }
