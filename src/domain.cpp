@@ -56,12 +56,19 @@ void buildCellGraph(const CellGrid &grid, std::vector<idx_t> *xadj, std::vector<
 PetscErrorCode Domain::partition(const ParticleStore &store, int position) {
   PetscFunctionBeginUser;
   const std::int64_t ncells = grid_.numCells();
-  std::vector<std::int64_t> local_counts(ncells, 0), counts;
+  // per cell: all particles, then (with a class) the class's, interleaved as METIS takes its
+  // constraints
+  const int ncon = class_field_ >= 0 ? 2 : 1;
+  std::vector<std::int64_t> local_counts(ncon * ncells, 0), counts;
   const double *x = store.real(position);
-  for (std::size_t i = 0; i < store.numOwned(); ++i) ++local_counts[grid_.cellOf(&x[3 * i])];
-  if (rank_ == 0) counts.resize(ncells);
-  PetscCallMPI(MPI_Reduce(local_counts.data(), rank_ == 0 ? counts.data() : nullptr, static_cast<int>(ncells),
-                          MPI_INT64_T, MPI_SUM, 0, comm_));
+  for (std::size_t i = 0; i < store.numOwned(); ++i) {
+    const std::int64_t c = grid_.cellOf(&x[3 * i]);
+    ++local_counts[ncon * c];
+    if (inClass(store, i)) ++local_counts[ncon * c + 1];
+  }
+  if (rank_ == 0) counts.resize(local_counts.size());
+  PetscCallMPI(MPI_Reduce(local_counts.data(), rank_ == 0 ? counts.data() : nullptr,
+                          static_cast<int>(local_counts.size()), MPI_INT64_T, MPI_SUM, 0, comm_));
   std::vector<int> owner(ncells, 0);
   int status = METIS_OK;
   if (rank_ == 0 && size_ > 1) {
@@ -69,17 +76,17 @@ PetscErrorCode Domain::partition(const ParticleStore &store, int position) {
     buildCellGraph(grid_, &xadj, &adjncy);
     // Empty cells weigh 1 and a particle 64: METIS needs a positive total, and a near-zero weight for
     // empty cells keeps the balance about particles while the parts stay compact.
-    std::vector<idx_t> vwgt(ncells);
-    for (std::int64_t c = 0; c < ncells; ++c) vwgt[c] = static_cast<idx_t>(1 + 64 * counts[c]);
-    idx_t nvtxs = static_cast<idx_t>(ncells), ncon = 1, nparts = size_, objval = 0;
+    std::vector<idx_t> vwgt(counts.size());
+    for (std::size_t k = 0; k < counts.size(); ++k) vwgt[k] = static_cast<idx_t>(1 + 64 * counts[k]);
+    idx_t nvtxs = static_cast<idx_t>(ncells), nconstraints = ncon, nparts = size_, objval = 0;
     idx_t options[METIS_NOPTIONS];
     METIS_SetDefaultOptions(options);
     options[METIS_OPTION_NUMBERING] = 0;
     options[METIS_OPTION_SEED] = 12345;
     std::vector<idx_t> part(ncells, 0);
     if (ncells >= nparts) {
-      status = METIS_PartGraphKway(&nvtxs, &ncon, xadj.data(), adjncy.data(), vwgt.data(), nullptr, nullptr,
-                                   &nparts, nullptr, nullptr, options, &objval, part.data());
+      status = METIS_PartGraphKway(&nvtxs, &nconstraints, xadj.data(), adjncy.data(), vwgt.data(), nullptr,
+                                   nullptr, &nparts, nullptr, nullptr, options, &objval, part.data());
     } else {
       std::iota(part.begin(), part.end(), 0);
     }
@@ -164,15 +171,20 @@ PetscErrorCode Domain::migrate(ParticleStore *store, int position, int id, int g
   if (rank_ == 0) first = 0;
   std::int64_t *rows = store->integer(global_row);
   for (std::int64_t i = 0; i < mine; ++i) rows[i] = first + i;
-  // 5. statistics
-  std::int64_t total = 0, max_owned = 0;
-  PetscCallMPI(MPI_Allreduce(&mine, &total, 1, MPI_INT64_T, MPI_SUM, comm_));
-  PetscCallMPI(MPI_Allreduce(&mine, &max_owned, 1, MPI_INT64_T, MPI_MAX, comm_));
+  // 5. statistics: {all, class} owned here, summed and maximised over the ranks
+  std::int64_t owned[2] = {mine, 0}, total[2] = {0, 0}, most[2] = {0, 0};
+  for (std::int64_t i = 0; i < mine; ++i) owned[1] += inClass(*store, static_cast<std::size_t>(i));
+  PetscCallMPI(MPI_Allreduce(owned, total, 2, MPI_INT64_T, MPI_SUM, comm_));
+  PetscCallMPI(MPI_Allreduce(owned, most, 2, MPI_INT64_T, MPI_MAX, comm_));
+  auto maxOverMean = [&](int k) {
+    return total[k] > 0 ? static_cast<double>(most[k]) * size_ / static_cast<double>(total[k]) : 1.0;
+  };
   stats->sent = counts_global[0];
   stats->lost = counts_global[1];
-  stats->total = total;
-  stats->max_owned = max_owned;
-  stats->imbalance = total > 0 ? static_cast<double>(max_owned) * size_ / static_cast<double>(total) : 1.0;
+  stats->total = total[0];
+  stats->max_owned = most[0];
+  stats->class_imbalance = maxOverMean(1);
+  stats->imbalance = std::max(maxOverMean(0), stats->class_imbalance);
   PetscFunctionReturn(0);
 }
 

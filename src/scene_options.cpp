@@ -278,6 +278,10 @@ PetscErrorCode sceneOptionsFromOptions(MPI_Comm comm, Config *c) {
                      &c->repartition_threshold));
   GISPH_INPUT_CHECK(c->repartition_threshold >= 1.0, "-repartition_threshold %g: must be >= 1",
                     c->repartition_threshold);
+  PetscCall(readBool(ctx, "-balance_fluid",
+                     "the partition balances the fluid particles (the rows of both linear systems) over the "
+                     "ranks as well as all particles; the imbalance is the larger of the two",
+                     &c->balance_fluid));
   PetscCall(readBoxes(ctx, BoxPrimitive::Family::Fluid));
   PetscCall(readBoxes(ctx, BoxPrimitive::Family::Wall));
   PetscCall(readBoxes(ctx, BoxPrimitive::Family::Solid));

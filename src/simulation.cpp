@@ -87,6 +87,9 @@ PetscErrorCode Simulation::setUp() {
   }
   domain_ = std::make_unique<Domain>(comm_, CellGrid(config_.dim, config_.domain_lo, config_.domain_hi,
                                                      config_.periodic, config_.support()));
+  // The fluid particles carry the rows of both systems and most of a step's work; a scene whose walls
+  // outnumber its fluid (a flume) would otherwise put the fluid on one rank and the walls on another.
+  if (config_.balance_fluid) domain_->balanceAlso(fields_.kind, kFluid);
   if (restarting) {
     PetscCall(readCheckpoint(comm_, config_.restart_file, config_, &store_, domain_.get(), &clock_, &history,
                              &owner_known));

@@ -209,4 +209,55 @@ TEST(DecompositionMotion, RotationFor200StepsKeepsIdsAndRepartitions) {
   EXPECT_EQ(s.migrationStats().lost, 0);
 }
 
+// A scene whose walls outnumber its fluid three to one, the fluid at one end (a flume's sand block
+// and its wall): balancing particles alone puts the fluid on one rank; with -balance_fluid (the
+// default) both the fluid and all particles are balanced.
+TEST(Decomposition, BalancesTheFluidAsWellAsAllParticles) {
+  int size;
+  MPI_Comm_size(PETSC_COMM_WORLD, &size);
+  if (size != 2) GTEST_SKIP() << "needs 2 ranks";
+  for (PetscBool balance : {PETSC_FALSE, PETSC_TRUE}) {
+    Config c;
+    c.dim = 2;
+    c.dx = 0.01;
+    c.domain_given = true;
+    c.domain_lo = {0, 0, 0};
+    c.domain_hi = {0.8, 0.2, 0};
+    BoxPrimitive fluid;
+    fluid.lo = {0, 0, 0};
+    fluid.hi = {0.2, 0.2, 0};
+    c.boxes.push_back(fluid);
+    BoxPrimitive solid;
+    solid.family = BoxPrimitive::Family::Solid;
+    solid.kind = kWall;
+    solid.lo = {0.2, 0, 0};
+    solid.hi = {0.8, 0.2, 0};
+    c.boxes.push_back(solid);
+    c.motion = Motion::None;
+    c.balance_fluid = balance;
+    c.output_dir = scratchDir(balance ? "balanced" : "unbalanced");
+    c.output_interval = 1e9;
+    Simulation s(PETSC_COMM_WORLD, c);
+    ASSERT_EQ(s.setUp(), 0);
+    const auto &st = s.store();
+    std::int64_t fluid_here = 0, fluid_total = 0, fluid_most = 0;
+    for (std::size_t i = 0; i < st.numOwned(); ++i) fluid_here += st.integer(s.fields().kind)[i] == kFluid;
+    MPI_Allreduce(&fluid_here, &fluid_total, 1, MPI_INT64_T, MPI_SUM, PETSC_COMM_WORLD);
+    MPI_Allreduce(&fluid_here, &fluid_most, 1, MPI_INT64_T, MPI_MAX, PETSC_COMM_WORLD);
+    ASSERT_EQ(fluid_total, 400);
+    const double fluid_imbalance = 2.0 * fluid_most / fluid_total;
+    const double all_imbalance = s.migrationStats().imbalance;
+    if (balance) {
+      // METIS's default tolerance is 3 %; the cells (3 dx a side, 9 particles) are the granularity
+      EXPECT_LE(fluid_imbalance, 1.1);
+      EXPECT_NEAR(s.migrationStats().class_imbalance, fluid_imbalance, 1e-12);
+      EXPECT_LE(all_imbalance, 1.1);
+      EXPECT_GE(all_imbalance, fluid_imbalance - 1e-12);
+    } else {
+      EXPECT_GE(fluid_imbalance, 1.9); // the fluid, a quarter of the particles, lies on one rank
+      EXPECT_LE(all_imbalance, 1.1);
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Dimensions, Decomposition, ::testing::Values(2, 3));

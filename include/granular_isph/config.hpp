@@ -147,6 +147,7 @@ struct Config {
   Vec3 domain_lo{0, 0, 0}, domain_hi{0, 0, 0};
   std::array<bool, 3> periodic{false, false, false};
   double repartition_threshold = 1.2;
+  PetscBool balance_fluid = PETSC_TRUE; // partition balances the fluid particles too (docs/theory.md)
   // Scene
   std::vector<BoxPrimitive> boxes;
   std::vector<CylinderPrimitive> cylinders;
