@@ -22,6 +22,9 @@ double bodyForceDtLimit(const Config &c) {
   const double g = c.gravityMagnitude();
   return g > 0 ? std::sqrt(c.dx / g) : std::numeric_limits<double>::infinity();
 }
+
+// A step whose fastest particle gets this many times faster than any could is redone (rejectRunawayStep).
+constexpr double kRunawayFactor = 4.0;
 } // namespace
 
 Simulation::Simulation(MPI_Comm comm, Config config)
@@ -229,6 +232,7 @@ PetscErrorCode Simulation::prepare() {
       }
       limit = 10.0 * std::sqrt(2.0 * std::sqrt(g2) * std::sqrt(diagonal2)) + 10.0;
     }
+    if (!(max_speed_ <= limit)) PetscCall(reportFastestParticle());
     PetscCheck(
         max_speed_ <= limit, comm_, PETSC_ERR_NOT_CONVERGED,
         "step %lld: the maximum speed %g m/s exceeds -speed_limit %g m/s: the flow diverged; the last good "
@@ -277,6 +281,44 @@ double Simulation::maxSpeed() const {
     vmax = std::isnan(s) ? s : std::max(vmax, s);
   }
   return vmax;
+}
+
+PetscErrorCode Simulation::reportFastestParticle() const {
+  PetscFunctionBeginUser;
+  const double *v = store_.real(fields_.velocity);
+  struct {
+    double speed;
+    int rank;
+  } mine{-1.0, rank_}, fastest{-1.0, 0};
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < store_.numOwned(); ++i) {
+    const double s =
+        std::sqrt(v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2]);
+    if (s > mine.speed) {
+      mine.speed = s;
+      k = i;
+    }
+  }
+  PetscCallMPI(MPI_Allreduce(&mine, &fastest, 1, MPI_DOUBLE_INT, MPI_MAXLOC, comm_));
+  if (fastest.rank != rank_ || mine.speed < 0) PetscFunctionReturn(0);
+  const double *x = store_.real(fields_.position);
+  double nearest = std::numeric_limits<double>::infinity();
+  for (std::int64_t e = neighbors_.begin(k); e < neighbors_.end(k); ++e) {
+    const std::size_t j = static_cast<std::size_t>(neighbors_.j[e]);
+    double r2 = 0.0;
+    for (int a = 0; a < 3; ++a) r2 += (x[3 * j + a] - x[3 * k + a]) * (x[3 * j + a] - x[3 * k + a]);
+    nearest = std::min(nearest, std::sqrt(r2));
+  }
+  PetscCall(
+      PetscPrintf(PETSC_COMM_SELF,
+                  "  the fastest particle: id %lld, kind %lld, at (%g, %g, %g) m, %g m/s; pressure %g Pa, "
+                  "density %g rho0, free surface %g, %lld neighbours, nearest at %g dx\n",
+                  static_cast<long long>(store_.integer(fields_.id)[k]),
+                  static_cast<long long>(store_.integer(fields_.kind)[k]), x[3 * k], x[3 * k + 1],
+                  x[3 * k + 2], mine.speed, store_.real(fields_.pressure)[k],
+                  store_.real(fields_.density)[k] / config_.rho, store_.real(fields_.free_surface)[k],
+                  static_cast<long long>(neighbors_.count(k)), nearest / config_.dx));
+  PetscFunctionReturn(0);
 }
 
 namespace {
@@ -416,6 +458,32 @@ PetscErrorCode Simulation::checkExplicitGrowth(const IsphContext &ctx, double dt
   PetscFunctionReturn(0);
 }
 
+PetscErrorCode Simulation::rejectRunawayStep(const IsphContext &ctx, double dt) const {
+  PetscFunctionBeginUser;
+  if (config_.cfl <= 0) PetscFunctionReturn(0); // a fixed dt is the user's: the speed limit stops the run
+  // In one step a particle gains at most g dt from the body force, and an impact or a jet redistributes
+  // the speeds that are there: a particle more than 4 times faster than the fastest one was plus g dt,
+  // and fast enough to break the CFL bound that chose dt, is a runaway. The 2D flume at dx 5 mm
+  // (mc_bingham, 45 deg) had a sprayed particle go from 3.5 to 177 m/s in one step at t = 1.026 s; a run
+  // perturbed at 1.021 s passed the same time without it: a state-dependent event, which the retry
+  // with a smaller step avoids, like the pressure breakdowns the retry was made for.
+  const double *v = store_.real(fields_.velocity);
+  double fastest = 0.0;
+  for (std::size_t i : ctx.fluid) {
+    const double s2 = v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2];
+    fastest = std::isfinite(s2) ? std::max(fastest, std::sqrt(s2)) : INFINITY;
+  }
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &fastest, 1, MPI_DOUBLE, MPI_MAX, comm_));
+  const double reachable = max_speed_ + config_.gravityMagnitude() * dt;
+  const bool runaway = fastest > kRunawayFactor * reachable && fastest * dt > config_.cfl * config_.h();
+  if (runaway) PetscCall(reportFastestParticle());
+  PetscCheck(!runaway, comm_, kSolveFailed,
+             "step %lld: the fastest particle reached %g m/s in one step, more than %g times the %g m/s "
+             "(fastest before the step + g dt) it could reach",
+             ctx.step, fastest, kRunawayFactor, reachable);
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode Simulation::isphStep(double dt) {
   PetscFunctionBeginUser;
   IsphContext ctx;
@@ -440,6 +508,7 @@ PetscErrorCode Simulation::isphStep(double dt) {
   PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, contact, 4, MPI_DOUBLE, MPI_SUM, comm_));
   contact_particles_ = static_cast<std::int64_t>(contact[3]);
   for (int a = 0; a < 3; ++a) contact_force_[a] = contact[a] / dt;
+  PetscCall(rejectRunawayStep(ctx, dt));
   PetscCall(PetscLogEventBegin(stepEvents().wall_pressure, 0, 0, 0, 0));
   interpolateWallPressure(ctx);
   PetscCall(PetscLogEventEnd(stepEvents().wall_pressure, 0, 0, 0, 0));

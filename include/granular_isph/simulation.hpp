@@ -75,6 +75,9 @@ private:
   PetscErrorCode updateViscosity(const IsphContext &ctx, const double *velocity);
   PetscErrorCode recordWallForces(const IsphContext &ctx, double dt);
   PetscErrorCode checkExplicitGrowth(const IsphContext &ctx, double dt) const;
+  // With -cfl: fails the step (kSolveFailed, so move() redoes it with dt/2) when a particle became
+  // much faster in it than any particle could.
+  PetscErrorCode rejectRunawayStep(const IsphContext &ctx, double dt) const;
   PetscErrorCode initialPressure();
   PetscErrorCode pressureSolve(const IsphContext &ctx, double dt, PetscInt nlocal);
   double chooseDt() const;
@@ -84,6 +87,9 @@ private:
   PetscErrorCode logStartup() const;
   PetscErrorCode checkOverlaps() const;
   double maxSpeed() const;
+  // Prints (on its owner) where the fastest particle is and what surrounds it: for a runaway step or a
+  // run that stops on its speed, which part of the scene diverged (collective).
+  PetscErrorCode reportFastestParticle() const;
 
   MPI_Comm comm_;
   int rank_ = 0, size_ = 1;
