@@ -15,7 +15,7 @@ is in <dir>/run.log. Writes to --csv-dir:
   flume_peaks_<tag>.csv   per angle and model: peak force and its time, the plateau (mean over the last
                           --plateau-window s), peak / plateau and whether the peak is distinct
   flume_ratio_<tag>.csv   mc_bingham / mu_i peak per angle against the seed's 0.78, 0.70, 0.74
-and, with --png, the force-time curves. The peak is taken from the force smoothed by a centred moving
+and, with --png, the force-time curves (smoothed as the peaks are). The peak is taken from the force smoothed by a centred moving
 average over --smooth s (the raw per-step probe carries SPH pressure noise; the raw peak is also in the
 table). "Distinct peak": peak / plateau > --distinct (1.25 by default); the experiment at 45 and 50
 deg: "rises to about 200 N and stays, no distinct peak" (shared/validation/moriguchi2009.md).
@@ -187,11 +187,11 @@ def main():
                   f"({100 * (r['plateau_N'] / PLATEAU_N - 1):+.1f} %), distinct peak: {r['distinct_peak']} "
                   "(experiment: none)")
     if a.png:
-        plot(a.png, series, models, angles, tag)
+        plot(a.png, series, models, angles, tag, a.smooth)
     return 0
 
 
-def plot(png, series, models, angles, tag):
+def plot(png, series, models, angles, tag, window):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -203,9 +203,10 @@ def plot(png, series, models, angles, tag):
     for ax, model in zip(axes[0], models):
         for angle in angles:
             sel = (model_of == model) & (data[:, 0] == angle)
-            ax.plot(data[sel, 1], data[sel, 2], lw=0.8, label=f"{angle} deg")
+            if np.any(sel):  # the force the peaks are read from: single-step spikes would set the scale
+                ax.plot(data[sel, 1], smooth(data[sel, 1], data[sel, 2], window), lw=0.8, label=f"{angle} deg")
         ax.axhline(PLATEAU_N, color="0.5", ls=":", lw=0.8)
-        ax.set_title(f"{model} ({tag})", fontsize=9)
+        ax.set_title(f"{model} ({tag}), {1000 * window:g} ms moving average", fontsize=9)
         ax.set_xlabel("t [s]")
         ax.legend(fontsize=7)
     axes[0][0].set_ylabel("force on the end wall [N]")
