@@ -478,7 +478,7 @@ PetscErrorCode Simulation::rejectRunawayStep(const IsphContext &ctx, double dt) 
   const bool runaway = fastest > kRunawayFactor * reachable && fastest * dt > config_.cfl * config_.h();
   if (runaway) PetscCall(reportFastestParticle());
   PetscCheck(!runaway, comm_, kSolveFailed,
-             "step %lld: the fastest particle reached %g m/s in one step, more than %g times the %g m/s "
+             "step %lld: the fastest particle reached %g m/s in one step, more than %.0f times the %g m/s "
              "(fastest before the step + g dt) it could reach",
              ctx.step, fastest, kRunawayFactor, reachable);
   PetscFunctionReturn(0);

@@ -54,9 +54,17 @@ void kickCentralParticle(Simulation *s, double speed) {
     if (kind[i] == kFluid && std::fabs(x[3 * i] - 0.155) < 0.004 && std::fabs(x[3 * i + 1] - 0.105) < 0.004)
       v[3 * i] = speed;
 }
+
+// The program's error handler (main.cpp): a failed step returns its code on every rank instead of
+// PETSc's traceback, which aborts a parallel run.
+struct ProgramErrorHandler {
+  ProgramErrorHandler() { installErrorHandler(); }
+  ~ProgramErrorHandler() { PetscPopErrorHandler(); }
+};
 } // namespace
 
 TEST(StepRejection, RunawayParticleIsRetriedThenReportedWithCfl) {
+  ProgramErrorHandler handler;
   Simulation s(PETSC_COMM_WORLD, restingChannel(0.25));
   ASSERT_EQ(s.setUp(), 0);
   kickCentralParticle(&s, 10.0);
