@@ -5,38 +5,19 @@
 #include "granular_isph/pressure_solver.hpp"
 #include "granular_isph/simulation.hpp"
 #include "granular_isph/viscous_solver.hpp"
+#include "test_channel.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <map>
-#include <unistd.h>
 
 using namespace granular_isph;
 
 namespace {
 Config channel(int dim) {
-  Config c;
-  c.dim = dim;
-  c.dx = dim == 2 ? 0.01 : 0.02;
+  Config c = wallChannel(dim, "matrices");
   c.nu = 0.1;
-  c.gravity = {1.0, 0.0, 0.0};
-  c.domain_given = true;
-  c.domain_lo = {0, -3 * c.dx, 0};
-  c.domain_hi = {0.3, 0.2 + 3 * c.dx, dim == 3 ? 0.2 : 0};
-  c.periodic = {true, false, dim == 3};
-  BoxPrimitive fluid;
-  fluid.lo = {0, 0, 0};
-  fluid.hi = {0.3, 0.2, dim == 3 ? 0.2 : 0};
-  c.boxes.push_back(fluid);
-  BoxPrimitive walls = fluid;
-  walls.family = BoxPrimitive::Family::Wall;
-  walls.kind = kWall;
-  walls.faces = {false, false, true, true, false, false};
-  c.boxes.push_back(walls);
-  c.free_surface_method = FreeSurfaceMethod::None;
-  c.output_dir = "/tmp/granular_isph_test_matrices_" + std::to_string(getppid());
-  c.output_interval = 1e9;
   c.dt = 0.01; // nu dt / dx^2 = 10 in 2D
   return c;
 }

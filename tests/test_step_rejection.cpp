@@ -4,11 +4,11 @@
 // the user's and only the speed limit stops it.
 #include "granular_isph/errors.hpp"
 #include "granular_isph/simulation.hpp"
+#include "test_channel.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <unistd.h>
 
 using namespace granular_isph;
 
@@ -16,27 +16,8 @@ namespace {
 // A periodic channel at rest under a weak body force; nu dt / dx^2 = 0.01, so the viscous step keeps
 // a fast particle fast.
 Config restingChannel(double cfl) {
-  Config c;
-  c.dim = 2;
-  c.dx = 0.01;
+  Config c = wallChannel(2, "rejection");
   c.nu = 1e-4;
-  c.gravity = {1.0, 0.0, 0.0};
-  c.domain_given = true;
-  c.domain_lo = {0, -3 * c.dx, 0};
-  c.domain_hi = {0.3, 0.2 + 3 * c.dx, 0};
-  c.periodic = {true, false, false};
-  BoxPrimitive fluid;
-  fluid.lo = {0, 0, 0};
-  fluid.hi = {0.3, 0.2, 0};
-  c.boxes.push_back(fluid);
-  BoxPrimitive walls = fluid;
-  walls.family = BoxPrimitive::Family::Wall;
-  walls.kind = kWall;
-  walls.faces = {false, false, true, true, false, false};
-  c.boxes.push_back(walls);
-  c.free_surface_method = FreeSurfaceMethod::None;
-  c.output_dir = "/tmp/granular_isph_test_rejection_" + std::to_string(getppid());
-  c.output_interval = 1e9;
   c.dt = 0.01;
   c.cfl = cfl;
   c.dt_retries = 2;
