@@ -7,7 +7,8 @@ tabulates the impact force on the end wall against what is known of the experime
 
 Runs input/moriguchi_<dim>d.opts (mu_i) and input/moriguchi_<dim>d_mc_bingham.opts with -flume_angle,
 -dx, -t_end into <out>/<dim>d_<model>_<angle>_dx<mm> (source tools/mpi_env.sh first); a run whose
-steps.csv already reaches -t_end is not repeated (--force repeats it), --no-run only analyses. A run
+steps.csv already reaches -t_end is not repeated (--force repeats it), --no-run only analyses, and
+--resume continues an incomplete run from its checkpoint.h5 (a 3D run stopped between sessions). A run
 that stops early (the solver's error) is kept and marked with the time it reached; each run's output
 is in <dir>/run.log. Writes to --csv-dir:
   flume_force_<tag>.csv   angle,model,dim,dx,time,force_N: the probe every step, N over the full width
@@ -67,10 +68,14 @@ def run(a, dim, model, angle):
     cmd = ["mpirun", "-n", str(a.ranks), os.path.join(ROOT, "build", "granular_isph"), "-options_file", case,
            "-flume_angle", f"{angle:g}", "-dx", repr(a.dx), "-t_end", repr(a.t_end), "-output_dir", d,
            "-log_interval", "500", *a.extra.split()]
+    checkpoint = os.path.join(d, "checkpoint.h5")
+    resuming = a.resume and os.path.exists(checkpoint) and not a.force
+    if resuming:  # continues the run's own output (docs/output.md, "Restart")
+        cmd += ["-restart", checkpoint]
     print(" ".join(cmd), flush=True)
     proc = subprocess.run(cmd, capture_output=True, text=True)
     os.makedirs(d, exist_ok=True)
-    with open(os.path.join(d, "run.log"), "w") as log:
+    with open(os.path.join(d, "run.log"), "a" if resuming else "w") as log:
         log.write(proc.stdout + proc.stderr)
     if proc.returncode != 0:
         # the solver's own one-line reason, not mpirun's banner
@@ -137,6 +142,9 @@ def main():
     ap.add_argument("--plateau-window", type=float, default=0.5, help="the plateau is the mean over the last [s]")
     ap.add_argument("--distinct", type=float, default=1.25, help="peak / plateau above this = a distinct peak")
     ap.add_argument("--tag", default=None, help="suffix of the csv names (default <dim>d_dx<mm>)")
+    ap.add_argument("--resume", action="store_true",
+                    help="continue an incomplete run from its checkpoint.h5 (3D runs go in chunks: the case files "
+                         "write one every 0.5 s)")
     ap.add_argument("--csv-dir", default=os.path.join(ROOT, "docs", "bench"))
     ap.add_argument("--png", help="force-time plot")
     a = ap.parse_args()
