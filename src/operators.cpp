@@ -1,5 +1,6 @@
 #include "granular_isph/operators.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace granular_isph {
@@ -44,6 +45,36 @@ bool invertMatrix(int dim, const double *m, double *inv) {
   return true;
 }
 
+double momentConditioning(int dim, const double *m) {
+  // eigenvalues of the symmetric part
+  const double a = m[0], b = 0.5 * (m[1] + m[3]), d = m[4];
+  if (dim == 2) {
+    const double mean = 0.5 * (a + d), radius = std::sqrt(0.25 * (a - d) * (a - d) + b * b);
+    const double lo = mean - radius, hi = mean + radius;
+    return lo > 0 && hi > 0 ? lo / hi : 0.0;
+  }
+  const double c = 0.5 * (m[2] + m[6]), e = 0.5 * (m[5] + m[7]), f = m[8];
+  // closed form for a symmetric 3x3 matrix (trigonometric solution of the characteristic cubic)
+  const double q = (a + d + f) / 3.0, off = b * b + c * c + e * e;
+  const double p2 = (a - q) * (a - q) + (d - q) * (d - q) + (f - q) * (f - q) + 2.0 * off;
+  if (p2 <= 1e-300) return q > 0 ? 1.0 : 0.0;
+  const double p = std::sqrt(p2 / 6.0);
+  const double B[6] = {(a - q) / p, b / p, c / p, (d - q) / p, e / p, (f - q) / p}; // xx xy xz yy yz zz
+  const double detB = B[0] * (B[3] * B[5] - B[4] * B[4]) - B[1] * (B[1] * B[5] - B[4] * B[2]) +
+                      B[2] * (B[1] * B[4] - B[3] * B[2]);
+  const double r = std::max(-1.0, std::min(1.0, 0.5 * detB));
+  const double phi = std::acos(r) / 3.0;
+  const double hi = q + 2.0 * p * std::cos(phi), lo = q + 2.0 * p * std::cos(phi + 2.0 * M_PI / 3.0);
+  return lo > 0 && hi > 0 ? lo / hi : 0.0;
+}
+
+bool correctionInverse(int dim, const double *m, double min_conditioning, double *L) {
+  if ((min_conditioning <= 0 || momentConditioning(dim, m) >= min_conditioning) && invertMatrix(dim, m, L))
+    return true;
+  for (int k = 0; k < 9; ++k) L[k] = (k % 4 == 0) ? 1.0 : 0.0;
+  return false;
+}
+
 namespace {
 inline void pairVector(const double *x, std::size_t i, int j, double *xij) {
   for (int a = 0; a < 3; ++a) xij[a] = x[3 * i + a] - x[3 * static_cast<std::size_t>(j) + a];
@@ -73,11 +104,7 @@ void correctionMatrices(const OperatorContext &op, std::vector<double> *L, std::
         for (int b = 0; b < op.dim; ++b) m[3 * a + b] -= v * xij[a] * xij[b];
     }
     // For f = a.x the uncorrected sum is m a, so L = m^-1 makes the gradient exact.
-    if (!invertMatrix(op.dim, m, &(*L)[9 * i])) {
-      ++*singular;
-      double *Li = &(*L)[9 * i];
-      for (int k = 0; k < 9; ++k) Li[k] = (k % 4 == 0) ? 1.0 : 0.0;
-    }
+    if (!correctionInverse(op.dim, m, op.min_conditioning, &(*L)[9 * i])) ++*singular;
   }
 }
 

@@ -50,8 +50,7 @@ void shearRates(const IsphContext &ctx, const double *v, std::vector<double> *sh
         for (int b = 0; b < 3; ++b) G[a][b] += ctx.volume * dv[a] * p.f[e] * xij[b];
     }
     double own[9];
-    if (own_stencil && !invertMatrix(c.dim, moment, own))
-      for (int a = 0; a < 9; ++a) own[a] = a % 4 == 0 ? 1.0 : 0.0;
+    if (own_stencil) correctionInverse(c.dim, moment, c.correction_min_conditioning, own);
     const double *L = own_stencil ? own : &ctx.L[9 * i];
     // corrected: G L^T, since grad f = L sum V df grad W
     double Gc[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};

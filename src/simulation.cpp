@@ -384,7 +384,8 @@ PetscErrorCode Simulation::isphContext(IsphContext *ctx, PetscInt *nlocal) {
   PetscCall(numberSelectedRows(comm_, fluid, fields_.fluid_row, &store_, &halo_, nlocal));
   rows_numbered_ = true;
   std::vector<double> volume(store_.numLocal(), ctx->volume);
-  OperatorContext op{config_.dim, &neighbors_, store_.real(fields_.position), volume.data(), config_.h()};
+  OperatorContext op{config_.dim,   &neighbors_, store_.real(fields_.position),
+                     volume.data(), config_.h(), config_.correction_min_conditioning};
   std::size_t singular = 0;
   correctionMatrices(op, &correction_, &singular, &ctx->fluid);
   ctx->L = correction_.data();

@@ -106,6 +106,14 @@ PetscErrorCode solverOptionsFromOptions(MPI_Comm comm, Config *c) {
                        "PPE Laplacian: consistent (Morris with its first-order error removed) or morris",
                        laplacian_names, &laplacian));
   c->ppe_laplacian = static_cast<PpeLaplacian>(laplacian);
+  PetscCall(
+      readReal(ctx, "-correction_min_conditioning",
+               "experimental: the kernel-gradient correction is applied where the smallest over the largest "
+               "eigenvalue of a particle's moment matrix is at least this, else the plain kernel gradient; "
+               "0 = wherever the matrix is invertible (docs/theory.md 3) [-]",
+               &c->correction_min_conditioning));
+  GISPH_INPUT_CHECK(c->correction_min_conditioning >= 0 && c->correction_min_conditioning < 1,
+                    "-correction_min_conditioning %g: must be in [0, 1)", c->correction_min_conditioning);
   PetscCall(readPcMatrix(ctx, "visc", &c->visc_pc_matrix, &c->visc_pc_matrix_threshold));
   PetscCall(readPcMatrix(ctx, "ppe", &c->ppe_pc_matrix, &c->ppe_pc_matrix_threshold));
   PetscCall(readPcReuse(ctx, "visc", &c->visc_pc_reuse, &c->visc_pc_reuse_growth));

@@ -152,3 +152,43 @@ TEST_P(OperatorTest, SummationDensityOfLatticeMatchesLatticeSum) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Dimensions, OperatorTest, ::testing::Values(2, 3));
+
+// momentConditioning is the eigenvalue ratio of the symmetric part: checked on matrices of known
+// eigenvalues, rotated so that they are not diagonal.
+TEST(MomentConditioning, EigenvalueRatioOfRotatedMatrices) {
+  const double c = std::cos(0.3), s = std::sin(0.3);
+  // 2D: R diag(2, 0.5) R^T
+  const double l1 = 2.0, l2 = 0.5;
+  const double m2[9] = {
+      l1 * c * c + l2 * s * s, (l1 - l2) * c * s, 0, (l1 - l2) * c * s, l1 * s * s + l2 * c * c, 0, 0, 0, 0};
+  EXPECT_NEAR(momentConditioning(2, m2), 0.25, 1e-12);
+  // 3D: the same in x-y, and 1 in z; then a rotation about x mixes y and z
+  const double a = 0.7, ca = std::cos(a), sa = std::sin(a);
+  double d[9] = {m2[0], m2[1], 0, m2[3], m2[4], 0, 0, 0, 1.0}, r[9];
+  const double R[9] = {1, 0, 0, 0, ca, -sa, 0, sa, ca};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      r[3 * i + j] = 0;
+      for (int k = 0; k < 3; ++k)
+        for (int l = 0; l < 3; ++l) r[3 * i + j] += R[3 * i + k] * d[3 * k + l] * R[3 * j + l];
+    }
+  EXPECT_NEAR(momentConditioning(3, r), 0.25, 1e-12);
+  const double identity[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  EXPECT_NEAR(momentConditioning(3, identity), 1.0, 1e-14);
+  const double indefinite[9] = {1, 0, 0, 0, -1, 0, 0, 0, 0};
+  EXPECT_EQ(momentConditioning(2, indefinite), 0.0);
+}
+
+// Neighbours nearly on one line: the inverse amplifies across the line by 1 / (eigenvalue ratio);
+// with a minimum conditioning the correction falls back to the identity, without it it is applied.
+TEST(MomentConditioning, CorrectionFallsBackToIdentityBelowTheMinimum) {
+  // two neighbours on the x axis and one 1 % off it: moment ~ diag(1, 1e-4)
+  const double m[9] = {1.0, 0, 0, 0, 1e-4, 0, 0, 0, 0};
+  double L[9];
+  EXPECT_TRUE(correctionInverse(2, m, 0.0, L));
+  EXPECT_NEAR(L[4], 1e4, 1e-6);
+  EXPECT_FALSE(correctionInverse(2, m, 0.1, L));
+  for (int k = 0; k < 9; ++k) EXPECT_EQ(L[k], k % 4 == 0 ? 1.0 : 0.0);
+  const double well[9] = {0.5, 0.1, 0, 0.1, 0.4, 0, 0, 0, 0}; // a free-surface particle's: ratio 0.60
+  EXPECT_TRUE(correctionInverse(2, well, 0.1, L));
+}

@@ -124,6 +124,9 @@ struct Config {
   double ppe_density_relaxation = 0.0;
   double ppe_mean_pressure = 0.0; // [Pa] mean pressure of a closed domain
   PpeLaplacian ppe_laplacian = PpeLaplacian::Consistent;
+  // gradient correction only where the moment matrix's eigenvalue ratio reaches this (0: where it is
+  // invertible; docs/theory.md 3)
+  double correction_min_conditioning = 0.0;
   PcMatrix visc_pc_matrix = PcMatrix::Nearest;
   PcMatrix ppe_pc_matrix = PcMatrix::Nearest;
   double visc_pc_matrix_threshold = 0.4;

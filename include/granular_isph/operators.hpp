@@ -24,6 +24,7 @@ struct OperatorContext {
   const double *position; // 3 per local particle
   const double *volume;   // 1 per local particle
   double h;
+  double min_conditioning = 0.0; // of the correction matrices (correctionInverse)
 };
 
 // L_i grad_i W_ij for one pair, from the cached F_ij and x_ij (L null: the plain kernel gradient).
@@ -38,12 +39,23 @@ inline void correctedKernelGradient(const double *L, double F, const double *xij
 // Inverse of the leading dim x dim block of a row-major 3x3 matrix; false when (nearly) singular.
 bool invertMatrix(int dim, const double *m, double *inv);
 
+// Smallest over largest eigenvalue of the symmetric part of the leading dim x dim block (0 for a
+// singular or indefinite block).
+double momentConditioning(int dim, const double *m);
+
+// The kernel-gradient correction L = m^-1 of a moment matrix m = sum V_j (grad W)(x_j - x_i)^T, or the
+// identity (returns false) where m is singular or its conditioning (momentConditioning) is below
+// min_conditioning (-correction_min_conditioning): there the neighbours lie nearly on one line (2D)
+// or plane (3D), and m^-1 amplifies the gradient across it (a line of three sprayed particles jumped
+// by 12 m/s in one step of the 2D flume; docs/theory.md 3).
+bool correctionInverse(int dim, const double *m, double min_conditioning, double *L);
+
 // rho_i by summation over the pair list plus the self term.
 void summationDensity(const NeighborList &pairs, const double *mass, double w0, std::size_t nowned,
                       double *density);
 
 // Correction matrices (9 values per owned particle, row-major 3x3). Where the moment matrix is
-// singular (fewer than dim independent neighbours) L_i = identity and `singular` counts it. With
+// singular or ill-conditioned (correctionInverse) L_i = identity and `singular` counts it. With
 // `only`, just those particles' matrices are computed (the ISPH step needs the fluid's); the others
 // are the identity.
 void correctionMatrices(const OperatorContext &op, std::vector<double> *L, std::size_t *singular,
