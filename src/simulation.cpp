@@ -25,6 +25,10 @@ double bodyForceDtLimit(const Config &c) {
 
 // A step whose fastest particle gets this many times faster than any could is redone (rejectRunawayStep).
 constexpr double kRunawayFactor = 4.0;
+
+double speedOf(const double *v, std::size_t i) {
+  return std::sqrt(v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2]);
+}
 } // namespace
 
 Simulation::Simulation(MPI_Comm comm, Config config)
@@ -276,8 +280,7 @@ double Simulation::maxSpeed() const {
   double vmax = 0.0;
   const double *v = store_.real(fields_.velocity);
   for (std::size_t i = 0; i < store_.numOwned(); ++i) {
-    const double s =
-        std::sqrt(v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2]);
+    const double s = speedOf(v, i);
     vmax = std::isnan(s) ? s : std::max(vmax, s);
   }
   return vmax;
@@ -292,8 +295,7 @@ PetscErrorCode Simulation::reportFastestParticle() const {
   } mine{-1.0, rank_}, fastest{-1.0, 0};
   std::size_t k = 0;
   for (std::size_t i = 0; i < store_.numOwned(); ++i) {
-    const double s =
-        std::sqrt(v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2]);
+    const double s = speedOf(v, i);
     if (s > mine.speed) {
       mine.speed = s;
       k = i;
@@ -467,12 +469,14 @@ PetscErrorCode Simulation::rejectRunawayStep(const IsphContext &ctx, double dt) 
   // and fast enough to break the CFL bound that chose dt, is a runaway. The 2D flume at dx 5 mm
   // (mc_bingham, 45 deg) had a sprayed particle go from 3.5 to 177 m/s in one step at t = 1.026 s; a run
   // perturbed at 1.021 s passed the same time without it: a state-dependent event, which the retry
-  // with a smaller step avoids, like the pressure breakdowns the retry was made for.
+  // with a smaller step avoids, like the pressure breakdowns the retry was made for. A runaway whose
+  // gain grows with dt (a force: the 3D flume's 830/415/207/104 m/s at dt..dt/8) still stops the run
+  // after the retries, on the speed limit (docs/validation.md).
   const double *v = store_.real(fields_.velocity);
   double fastest = 0.0;
   for (std::size_t i : ctx.fluid) {
-    const double s2 = v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2];
-    fastest = std::isfinite(s2) ? std::max(fastest, std::sqrt(s2)) : INFINITY;
+    const double s = speedOf(v, i);
+    fastest = std::isfinite(s) ? std::max(fastest, s) : INFINITY;
   }
   PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &fastest, 1, MPI_DOUBLE, MPI_MAX, comm_));
   const double reachable = max_speed_ + config_.gravityMagnitude() * dt;
