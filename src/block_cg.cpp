@@ -1,46 +1,27 @@
 #include "granular_isph/block_cg.hpp"
 
+#include "block_cg_parts.hpp"
+
 #include <algorithm>
 #include <cmath>
 
 namespace granular_isph {
 
-namespace {
-struct BlockCgEvents {
-  PetscLogEvent solve, product;
-};
-// the products are logged apart so that MatMult's mean time stays that of the single-vector products
-const BlockCgEvents &events() {
-  static BlockCgEvents e = [] {
-    BlockCgEvents v;
+namespace block_cg {
+const Events &events() {
+  static Events e = [] {
+    Events v;
     PetscClassId id;
     PetscClassIdRegister("granular_isph block CG", &id);
     PetscLogEventRegister("BlockJacobiCG", id, &v.solve);
+    PetscLogEventRegister("BlockSsorCG", id, &v.ssor_solve);
     PetscLogEventRegister("BlockMatMult", id, &v.product);
+    PetscLogEventRegister("BlockSsorApply", id, &v.ssor_apply);
     return v;
   }();
   return e;
 }
 
-// y = B x + shift .* x (shift interleaved like x; empty: none)
-PetscErrorCode blockProduct(Mat B, const std::vector<PetscReal> &shift, Vec x, Vec y) {
-  PetscFunctionBeginUser;
-  PetscCall(PetscLogEventBegin(events().product, B, 0, 0, 0));
-  PetscCall(MatMult(B, x, y));
-  if (!shift.empty()) {
-    const PetscScalar *xx;
-    PetscScalar *yy;
-    PetscCall(VecGetArrayRead(x, &xx));
-    PetscCall(VecGetArray(y, &yy));
-    for (std::size_t e = 0; e < shift.size(); ++e) yy[e] += shift[e] * xx[e];
-    PetscCall(VecRestoreArray(y, &yy));
-    PetscCall(VecRestoreArrayRead(x, &xx));
-  }
-  PetscCall(PetscLogEventEnd(events().product, B, 0, 0, 0));
-  PetscFunctionReturn(0);
-}
-
-// x_c of the k separate vectors into (or out of) the interleaved vector X: X[k i + c] = x_c[i]
 PetscErrorCode interleave(const std::vector<Vec> &x, Vec X, bool into) {
   PetscFunctionBeginUser;
   const PetscInt k = static_cast<PetscInt>(x.size());
@@ -62,6 +43,59 @@ PetscErrorCode interleave(const std::vector<Vec> &x, Vec X, bool into) {
   PetscCall(VecRestoreArray(X, &XX));
   PetscFunctionReturn(0);
 }
+
+} // namespace block_cg
+
+namespace {
+using block_cg::events;
+using block_cg::interleave;
+
+// Column c's diagonal a_ii + s_c[i], interleaved (diag[k i + c]); shift (interleaved, empty without
+// diagonal_shift) as given.
+PetscErrorCode columnDiagonals(Mat A, PetscInt k, const std::vector<Vec> *diagonal_shift,
+                               std::vector<PetscReal> *shift, std::vector<PetscReal> *diag) {
+  PetscFunctionBeginUser;
+  PetscInt n;
+  PetscCall(MatGetLocalSize(A, &n, nullptr));
+  shift->clear();
+  if (diagonal_shift) {
+    shift->resize(k * n);
+    for (PetscInt c = 0; c < k; ++c) {
+      const PetscScalar *ss;
+      PetscCall(VecGetArrayRead((*diagonal_shift)[c], &ss));
+      for (PetscInt i = 0; i < n; ++i) (*shift)[k * i + c] = ss[i];
+      PetscCall(VecRestoreArrayRead((*diagonal_shift)[c], &ss));
+    }
+  }
+  Vec D;
+  PetscCall(MatCreateVecs(A, &D, nullptr));
+  PetscCall(MatGetDiagonal(A, D));
+  const PetscScalar *d;
+  PetscCall(VecGetArrayRead(D, &d));
+  diag->resize(k * n);
+  for (PetscInt i = 0; i < n; ++i)
+    for (PetscInt c = 0; c < k; ++c) (*diag)[k * i + c] = d[i] + (shift->empty() ? 0.0 : (*shift)[k * i + c]);
+  PetscCall(VecRestoreArrayRead(D, &d));
+  PetscCall(VecDestroy(&D));
+  PetscFunctionReturn(0);
+}
+// y = B x + shift .* x (shift interleaved like x; empty: none)
+PetscErrorCode blockProduct(Mat B, const std::vector<PetscReal> &shift, Vec x, Vec y) {
+  PetscFunctionBeginUser;
+  PetscCall(PetscLogEventBegin(events().product, B, 0, 0, 0));
+  PetscCall(MatMult(B, x, y));
+  if (!shift.empty()) {
+    const PetscScalar *xx;
+    PetscScalar *yy;
+    PetscCall(VecGetArrayRead(x, &xx));
+    PetscCall(VecGetArray(y, &yy));
+    for (std::size_t e = 0; e < shift.size(); ++e) yy[e] += shift[e] * xx[e];
+    PetscCall(VecRestoreArray(y, &yy));
+    PetscCall(VecRestoreArrayRead(x, &xx));
+  }
+  PetscCall(PetscLogEventEnd(events().product, B, 0, 0, 0));
+  PetscFunctionReturn(0);
+}
 } // namespace
 
 PetscErrorCode blockJacobiCg(Mat A, const std::vector<Vec> &b, const std::vector<Vec> &x, PetscReal rtol,
@@ -79,35 +113,14 @@ PetscErrorCode blockJacobiCg(Mat A, const std::vector<Vec> &b, const std::vector
   PetscCall(MatGetLocalSize(A, &n, nullptr));
   Mat B;
   PetscCall(MatCreateMAIJ(A, k, &B));
-  Vec X, R, P, Q, D;
+  Vec X, R, P, Q;
   PetscCall(MatCreateVecs(B, &X, &R));
   PetscCall(VecDuplicate(X, &P));
   PetscCall(VecDuplicate(X, &Q));
-  PetscCall(MatCreateVecs(A, &D, nullptr));
-  PetscCall(MatGetDiagonal(A, D));
   // per column (interleaved): the shift and the inverse of the column's own diagonal
-  std::vector<PetscReal> shift, inv_diag(k * n);
-  if (diagonal_shift) {
-    Vec S;
-    PetscCall(VecDuplicate(X, &S));
-    PetscCall(interleave(*diagonal_shift, S, true));
-    const PetscScalar *ss;
-    PetscCall(VecGetArrayRead(S, &ss));
-    shift.assign(ss, ss + k * n);
-    PetscCall(VecRestoreArrayRead(S, &ss));
-    PetscCall(VecDestroy(&S));
-  }
-  {
-    const PetscScalar *d;
-    PetscCall(VecGetArrayRead(D, &d));
-    for (PetscInt i = 0; i < n; ++i)
-      for (PetscInt c = 0; c < k; ++c) {
-        const PetscReal dc = d[i] + (shift.empty() ? 0.0 : shift[k * i + c]);
-        inv_diag[k * i + c] = dc != 0 ? 1.0 / dc : 1.0;
-      }
-    PetscCall(VecRestoreArrayRead(D, &d));
-  }
-  PetscCall(VecDestroy(&D));
+  std::vector<PetscReal> shift, inv_diag;
+  PetscCall(columnDiagonals(A, k, diagonal_shift, &shift, &inv_diag));
+  for (PetscReal &d : inv_diag) d = d != 0 ? 1.0 / d : 1.0;
 
   result->iterations.assign(k, 0);
   result->residual.assign(k, 0.0);

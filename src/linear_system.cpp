@@ -793,7 +793,10 @@ PetscErrorCode LinearSolver::solveJacobiBlock(const std::vector<Vec> &b, const s
   for (std::size_t c = 0; c < b.size(); ++c)
     PetscCall(residualFloor(reference[c], operator_scale, &floor[c]));
   BlockCgResult result;
-  PetscCall(blockJacobiCg(op_, b, x, rtol, floor, maxits, &result, diagonal_shift));
+  if (block_ssor_)
+    PetscCall(blockSsorCg(op_, b, x, rtol, floor, maxits, &result, diagonal_shift, &ssor_workspace_));
+  else
+    PetscCall(blockJacobiCg(op_, b, x, rtol, floor, maxits, &result, diagonal_shift));
   reports->assign(b.size(), SolveReport{});
   bool finite = true;
   for (std::size_t c = 0; c < b.size(); ++c) {
@@ -816,11 +819,12 @@ PetscErrorCode LinearSolver::solveJacobiBlock(const std::vector<Vec> &b, const s
         return p.residual * q.rhs_norm < q.residual * p.rhs_norm;
       });
   PetscCheck(result.converged && finite, PetscObjectComm(reinterpret_cast<PetscObject>(ksp_)), kSolveFailed,
-             "step %lld: the %s solve failed: %s after %d iterations (block Jacobi-CG), residual %g "
+             "step %lld: the %s solve failed: %s after %d iterations (block %s-CG), residual %g "
              "(right-hand side %g); the last good output is intact. Try a smaller -dt, -%s_jacobi_margin 0 "
              "(BoomerAMG) or other -%s_ksp_* options",
              step, system, KSPConvergedReasons[worst.reason], static_cast<int>(worst.iterations),
-             static_cast<double>(worst.residual), static_cast<double>(worst.rhs_norm), system, system);
+             block_ssor_ ? "SSOR" : "Jacobi", static_cast<double>(worst.residual),
+             static_cast<double>(worst.rhs_norm), system, system);
   PetscFunctionReturn(0);
 }
 

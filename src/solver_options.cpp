@@ -11,6 +11,7 @@ const char *const scheme_names[] = {"implicit", "explicit", nullptr};
 const char *const slip_names[] = {"no_slip", "free_slip", nullptr};
 const char *const surface_names[] = {"density", "div_r", "none", nullptr};
 const char *const laplacian_names[] = {"consistent", "morris", nullptr};
+const char *const block_pc_names[] = {"ssor", "jacobi", nullptr};
 const char *const pc_matrix_names[] = {"full", "nearest", nullptr};
 
 // -<system>_pc_matrix and its threshold: what the preconditioner of that system is built from.
@@ -126,6 +127,13 @@ PetscErrorCode solverOptionsFromOptions(MPI_Comm comm, Config *c) {
                &c->visc_jacobi_margin));
   GISPH_INPUT_CHECK(c->visc_jacobi_margin >= 0 && c->visc_jacobi_margin <= 1,
                     "-visc_jacobi_margin %g: must be in [0, 1]", c->visc_jacobi_margin);
+  int block_pc = c->visc_block_ssor ? 0 : 1;
+  PetscCall(readChoice(ctx, "-visc_block_pc",
+                       "preconditioner of the block CG that solves the velocity components together under "
+                       "-visc_jacobi_margin: ssor (symmetric Gauss-Seidel of each rank's rows by Eisenstat's "
+                       "trick) or jacobi",
+                       block_pc_names, &block_pc));
+  c->visc_block_ssor = block_pc == 0;
   int method = static_cast<int>(c->free_surface_method);
   PetscCall(readChoice(
       ctx, "-free_surface_method",

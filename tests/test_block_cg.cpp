@@ -1,13 +1,16 @@
-// Block Jacobi-CG (blockJacobiCg, LinearSolver::solveJacobiBlock): each column must follow its own CG
-// recurrence, so it needs the iterations of PETSc's CG with Jacobi for that column alone and reaches
-// the same solution to the tolerance; a column whose right-hand side is a million times smaller must
-// still be solved to its own relative tolerance; an indefinite operator must be reported.
+// Block CG (blockJacobiCg, blockSsorCg, LinearSolver::solveJacobiBlock): each column must follow its own
+// CG recurrence, so it needs the iterations of PETSc's CG with the same preconditioner (Jacobi, or SOR:
+// PETSc's default local symmetric sweep with omega 1 is the SSOR that blockSsorCg applies by
+// Eisenstat's trick) for that column alone and reaches the same solution to the tolerance; a column
+// whose right-hand side is a million times smaller must still be solved to its own relative tolerance;
+// an indefinite operator must be reported.
 #include "granular_isph/block_cg.hpp"
 #include "granular_isph/linear_system.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 using namespace granular_isph;
@@ -63,24 +66,33 @@ double relativeDifference(Vec x, Vec y) {
   VecDestroy(&d);
   return nd / ny;
 }
-// PETSc's CG with Jacobi on A to the block solver's test (unpreconditioned norm, nonzero guess): the
-// reference each column of the block Jacobi-CG must reproduce
-KSP referenceJacobiCg(MPI_Comm comm, Mat A, double rtol) {
+// PETSc's CG with the preconditioner (jacobi or sor) on A to the block solver's test (unpreconditioned
+// norm, nonzero guess): the reference each column of the block CG must reproduce
+KSP referenceCg(MPI_Comm comm, Mat A, double rtol, const std::string &pc_name) {
   KSP ksp;
   KSPCreate(comm, &ksp);
   KSPSetType(ksp, KSPCG);
   PC pc;
   KSPGetPC(ksp, &pc);
-  PCSetType(pc, PCJACOBI);
+  PCSetType(pc, pc_name == "ssor" ? PCSOR : PCJACOBI);
   KSPSetOperators(ksp, A, A);
   KSPSetTolerances(ksp, rtol, 1e-50, 1e10, 1000);
   KSPSetInitialGuessNonzero(ksp, PETSC_TRUE);
   KSPSetNormType(ksp, KSP_NORM_UNPRECONDITIONED);
   return ksp;
 }
+
+PetscErrorCode blockCg(const std::string &pc, Mat A, const std::vector<Vec> &b, const std::vector<Vec> &x,
+                       PetscReal rtol, const std::vector<PetscReal> &atol, PetscInt max_it,
+                       BlockCgResult *result, const std::vector<Vec> *diagonal_shift = nullptr) {
+  return pc == "ssor" ? blockSsorCg(A, b, x, rtol, atol, max_it, result, diagonal_shift)
+                      : blockJacobiCg(A, b, x, rtol, atol, max_it, result, diagonal_shift);
+}
 } // namespace
 
-TEST(BlockJacobiCg, EachColumnAsItsOwnJacobiCgSmallColumnToItsOwnTolerance) {
+class BlockCg : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(BlockCg, EachColumnAsItsOwnCgSmallColumnToItsOwnTolerance) {
   const MPI_Comm comm = PETSC_COMM_WORLD;
   Mat A;
   ASSERT_EQ(shiftedLaplacian(comm, 2.0, &A), 0);
@@ -91,7 +103,7 @@ TEST(BlockJacobiCg, EachColumnAsItsOwnJacobiCgSmallColumnToItsOwnTolerance) {
     fill(b[c], scales[c], c);
     fill(x[c], 0.1 * scales[c], 2.0 * c); // a nonzero initial guess, as the viscous solve has
   }
-  KSP ksp = referenceJacobiCg(comm, A, rtol);
+  KSP ksp = referenceCg(comm, A, rtol, GetParam());
   std::vector<Vec> reference(3);
   std::vector<PetscInt> its(3);
   for (int c = 0; c < 3; ++c) {
@@ -101,11 +113,11 @@ TEST(BlockJacobiCg, EachColumnAsItsOwnJacobiCgSmallColumnToItsOwnTolerance) {
     KSPGetIterationNumber(ksp, &its[c]);
   }
   BlockCgResult result;
-  ASSERT_EQ(blockJacobiCg(A, b, x, rtol, {0.0, 0.0, 0.0}, 1000, &result), 0);
+  ASSERT_EQ(blockCg(GetParam(), A, b, x, rtol, {0.0, 0.0, 0.0}, 1000, &result), 0);
   EXPECT_TRUE(result.converged);
   for (int c = 0; c < 3; ++c) {
     EXPECT_NEAR(result.iterations[c], its[c], 1) << "column " << c;
-    EXPECT_GT(result.iterations[c], 5) << "column " << c; // not solved by the initial guess
+    EXPECT_GT(result.iterations[c], 4) << "column " << c; // not solved by the initial guess
     EXPECT_LE(result.residual[c], rtol * result.rhs_norm[c]) << "column " << c;
     // both meet |r| <= rtol |b|; the condition number of this A is below 10
     EXPECT_LT(relativeDifference(x[c], reference[c]), 20 * rtol) << "column " << c;
@@ -122,7 +134,7 @@ TEST(BlockJacobiCg, EachColumnAsItsOwnJacobiCgSmallColumnToItsOwnTolerance) {
 // Each column with its own diagonal, A + diag(s_c) (the viscous components, whose tangential wall terms
 // differ on the diagonal only): column c must follow PETSc's Jacobi-CG on the assembled A + diag(s_c)
 // (its iterations, its solution), so both the product and the Jacobi preconditioner take the shift.
-TEST(BlockJacobiCg, PerColumnDiagonalShiftIsEachColumnsOwnOperator) {
+TEST_P(BlockCg, PerColumnDiagonalShiftIsEachColumnsOwnOperator) {
   const MPI_Comm comm = PETSC_COMM_WORLD;
   Mat A;
   ASSERT_EQ(shiftedLaplacian(comm, 2.0, &A), 0);
@@ -156,7 +168,7 @@ TEST(BlockJacobiCg, PerColumnDiagonalShiftIsEachColumnsOwnOperator) {
     VecDuplicate(diagonal, &dc);
     VecWAXPY(dc, 1.0, diagonal, shift[c]);
     MatDiagonalSet(Ac, dc, INSERT_VALUES);
-    KSP ksp = referenceJacobiCg(comm, Ac, rtol);
+    KSP ksp = referenceCg(comm, Ac, rtol, GetParam());
     VecDuplicate(x[c], &reference[c]);
     VecCopy(x[c], reference[c]);
     ASSERT_EQ(KSPSolve(ksp, b[c], reference[c]), 0);
@@ -166,7 +178,7 @@ TEST(BlockJacobiCg, PerColumnDiagonalShiftIsEachColumnsOwnOperator) {
     MatDestroy(&Ac);
   }
   BlockCgResult result;
-  ASSERT_EQ(blockJacobiCg(A, b, x, rtol, {0.0, 0.0, 0.0}, 1000, &result, &shift), 0);
+  ASSERT_EQ(blockCg(GetParam(), A, b, x, rtol, {0.0, 0.0, 0.0}, 1000, &result, &shift), 0);
   EXPECT_TRUE(result.converged);
   for (int c = 0; c < 3; ++c) {
     EXPECT_NEAR(result.iterations[c], its[c], 1) << "column " << c;
@@ -179,7 +191,7 @@ TEST(BlockJacobiCg, PerColumnDiagonalShiftIsEachColumnsOwnOperator) {
     VecDuplicate(x[c], &plain);
     VecSet(plain, 0.0);
     BlockCgResult unshifted;
-    ASSERT_EQ(blockJacobiCg(A, {b[c]}, {plain}, rtol, {0.0}, 1000, &unshifted), 0);
+    ASSERT_EQ(blockCg(GetParam(), A, {b[c]}, {plain}, rtol, {0.0}, 1000, &unshifted), 0);
     EXPECT_GT(relativeDifference(plain, x[c]), 1e-3) << "column " << c;
     VecDestroy(&plain);
   }
@@ -189,7 +201,7 @@ TEST(BlockJacobiCg, PerColumnDiagonalShiftIsEachColumnsOwnOperator) {
   MatDestroy(&A);
 }
 
-TEST(BlockJacobiCg, IndefiniteOperatorIsReportedNotConverged) {
+TEST_P(BlockCg, IndefiniteOperatorIsReportedNotConverged) {
   const MPI_Comm comm = PETSC_COMM_WORLD;
   Mat A;
   ASSERT_EQ(shiftedLaplacian(comm, -3.0, &A), 0); // eigenvalues of both signs
@@ -200,12 +212,42 @@ TEST(BlockJacobiCg, IndefiniteOperatorIsReportedNotConverged) {
     VecSet(x[c], 0.0);
   }
   BlockCgResult result;
-  ASSERT_EQ(blockJacobiCg(A, b, x, 1e-8, {0.0, 0.0}, 1000, &result), 0);
+  ASSERT_EQ(blockCg(GetParam(), A, b, x, 1e-8, {0.0, 0.0}, 1000, &result), 0);
   EXPECT_FALSE(result.converged);
+  EXPECT_TRUE(result.breakdown);
   for (int c = 0; c < 2; ++c) {
     VecDestroy(&b[c]);
     VecDestroy(&x[c]);
   }
+  MatDestroy(&A);
+}
+
+INSTANTIATE_TEST_SUITE_P(Preconditioners, BlockCg, ::testing::Values("jacobi", "ssor"));
+
+// What SSOR is for: on the same operator and right-hand sides it needs well under Jacobi's iterations
+// (0.6 of them on the sloshing tank's viscous matrix, docs/performance.md), at one pass over A each.
+TEST(BlockSsorCg, NeedsFewerIterationsThanJacobi) {
+  const MPI_Comm comm = PETSC_COMM_WORLD;
+  Mat A;
+  ASSERT_EQ(shiftedLaplacian(comm, 0.5, &A), 0);
+  std::vector<Vec> b(2), x(2);
+  PetscInt its[2];
+  for (int pc = 0; pc < 2; ++pc) {
+    for (int c = 0; c < 2; ++c) {
+      MatCreateVecs(A, &x[c], &b[c]);
+      fill(b[c], 1.0, c);
+      VecSet(x[c], 0.0);
+    }
+    BlockCgResult result;
+    ASSERT_EQ(blockCg(pc ? "ssor" : "jacobi", A, b, x, 1e-8, {0.0, 0.0}, 1000, &result), 0);
+    EXPECT_TRUE(result.converged);
+    its[pc] = result.iterations[0];
+    for (int c = 0; c < 2; ++c) {
+      VecDestroy(&b[c]);
+      VecDestroy(&x[c]);
+    }
+  }
+  EXPECT_LT(its[1], 0.75 * its[0]) << "SSOR " << its[1] << " against Jacobi " << its[0];
   MatDestroy(&A);
 }
 

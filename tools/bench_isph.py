@@ -56,7 +56,7 @@ EVENTS = ["KSPSolve", "PCSetUp", "PCApply", "MatMult", "MatAssemblyBegin", "MatA
 OWN_EVENTS = ["RowsToMatrix", "NearestPairMat"]
 # the block Jacobi-CG of the viscous components (src/block_cg.cpp): counted as solver time (KSPSolve_s
 # includes it), and its products (BlockMatMult, logged inside MatMult) are left out of t_matmult
-BLOCK_EVENTS = ["BlockJacobiCG", "BlockMatMult"]
+BLOCK_EVENTS = ["BlockJacobiCG", "BlockSsorCG", "BlockMatMult"]
 # fluid block W x W x H [m]; the tank is 3 wall layers around it, 8 cm higher than the fluid
 SIZES = {"50k": (0.40, 0.20), "200k": (0.68, 0.34), "400k": (0.86, 0.43)}
 
@@ -162,12 +162,14 @@ def run_one(binary, env, size, ranks, steps, case, label, extra, keep=False):
                 ev[("Motion", e)] = {r: (0.0, 0.0) for r in range(ranks)}
         blk = lambda e, r: ev[("Motion", e)][r][1]
         row["BlockJacobiCG_s"] = mx("Motion", "BlockJacobiCG") / steps
-        row["KSPSolve_s"] = max(ev[("Motion", "KSPSolve")][r][1] + blk("BlockJacobiCG", r)
+        row["BlockSsorCG_s"] = mx("Motion", "BlockSsorCG") / steps
+        blk_solve = lambda r: blk("BlockJacobiCG", r) + blk("BlockSsorCG", r)  # one of them runs
+        row["KSPSolve_s"] = max(ev[("Motion", "KSPSolve")][r][1] + blk_solve(r)
                                 for r in range(ranks)) / steps
-        row["solver_s"] = max(ev[("Motion", "KSPSolve")][r][1] + blk("BlockJacobiCG", r)
+        row["solver_s"] = max(ev[("Motion", "KSPSolve")][r][1] + blk_solve(r)
                               + ev[("Motion", "PCSetUp")][r][1] for r in range(ranks)) / steps
         row["own_assembly_s"] = max(ev[("Motion", "summary")][r][1] - ev[("Motion", "KSPSolve")][r][1]
-                                    - blk("BlockJacobiCG", r) - ev[("Motion", "PCSetUp")][r][1]
+                                    - blk_solve(r) - ev[("Motion", "PCSetUp")][r][1]
                                     for r in range(ranks)) / steps
         mm_c = ev[("Motion", "MatMult")][0][0] - ev[("Motion", "BlockMatMult")][0][0]
         mm_t = max(ev[("Motion", "MatMult")][r][1] - blk("BlockMatMult", r) for r in range(ranks))
@@ -196,7 +198,7 @@ def run_one(binary, env, size, ranks, steps, case, label, extra, keep=False):
 RUN_COLUMNS = ["part", "size", "case", "label", "ranks", "repeat", "ok", "error", "particles", "fluid", "wall",
                "steps", "step_s", "motion_s", "solver_s", "own_assembly_s", "PCSetUp_s", "KSPSolve_s", "PCApply_s",
                "MatMult_s", "MatMult_count", "MatAssemblyBegin_s", "MatAssemblyEnd_s", "RowsToMatrix_s", "NearestPairMat_s",
-               "BlockJacobiCG_s",
+               "BlockJacobiCG_s", "BlockSsorCG_s",
                "KSPSolve_count",
                "PCSetUp_count", "t_matmult_s", "matmult_flops", "ratio_step_over_matmult", "visc_its", "ppe_its",
                "its_per_step", "migrate_s", "halo_s", "neighbours_s", "state_s", "output_s", "setup_s",

@@ -65,7 +65,7 @@ def run(a, dim, model, angle):
     if reached(d) >= a.t_end - 1e-9 and not a.force:
         return d, 0
     case = os.path.join(ROOT, "input", f"moriguchi_{dim}d{'_mc_bingham' if model == 'mc_bingham' else ''}.opts")
-    cmd = ["mpirun", "-n", str(a.ranks), os.path.join(ROOT, "build", "granular_isph"), "-options_file", case,
+    cmd = ["mpirun", "-n", str(a.ranks), a.binary, "-options_file", case,
            "-flume_angle", f"{angle:g}", "-dx", repr(a.dx), "-t_end", repr(a.t_end), "-output_dir", d,
            "-log_interval", "500", *a.extra.split()]
     checkpoint = os.path.join(d, "checkpoint.h5")
@@ -135,6 +135,8 @@ def main():
     ap.add_argument("--t-end", type=float, default=3.0, help="[s]")
     ap.add_argument("--ranks", type=int, default=2)
     ap.add_argument("--out", default=os.path.join(ROOT, "output", "flume_sweep"))
+    ap.add_argument("--binary", default=os.path.join(ROOT, "build", "granular_isph"),
+                    help="the solver (a copy keeps a long sweep safe from rebuilds of build/)")
     ap.add_argument("--extra", default="", help="further options for every run, one string")
     ap.add_argument("--no-run", action="store_true", help="only analyse existing runs")
     ap.add_argument("--force", action="store_true", help="repeat runs that are complete")

@@ -1,6 +1,6 @@
 #pragma once
-// Jacobi-preconditioned CG for a few right-hand sides with the same symmetric matrix, solved together:
-// one pass over the matrix per iteration serves every column (PETSc's MAIJ product on interleaved
+// Preconditioned CG (Jacobi or SSOR) for a few right-hand sides with the same symmetric matrix, solved
+// together: one pass over the matrix per iteration serves every column (PETSc's MAIJ product on interleaved
 // vectors), where one KSPSolve per column would pass it once per column and iteration.
 
 #include <petscmat.h>
@@ -27,5 +27,25 @@ struct BlockCgResult {
 PetscErrorCode blockJacobiCg(Mat A, const std::vector<Vec> &b, const std::vector<Vec> &x, PetscReal rtol,
                              const std::vector<PetscReal> &atol, PetscInt max_it, BlockCgResult *result,
                              const std::vector<Vec> *diagonal_shift = nullptr);
+
+// The same solve and test with the symmetric Gauss-Seidel preconditioner of each rank's diagonal block
+// (SSOR, omega = 1, block Jacobi across ranks), applied by Eisenstat's trick so that an iteration costs
+// about one pass over A like Jacobi's but takes about 0.6 of its iterations (src/block_ssor_cg.cpp). A
+// must be an AIJ matrix, symmetric with a positive diagonal (of A + diag(s_c)); a non-positive one is
+// reported as a breakdown. Only A's lower triangle and diagonal on each rank and its off-rank block are
+// read: the solve is that of the symmetric matrix they define. The recurrence's residual |r_c| is that of the
+// transformed system times the ratio last measured; the true |b_c - A x_c| of the recurrence (half a pass)
+// decides every stop, as for Jacobi. residual: the last true one, or the estimate after max_it. workspace
+// (may be null): arrays kept from one solve to the next (the copy of A's lower part and the CG vectors,
+// about 1.5 times A's values), so that their pages are touched once and not every step.
+struct BlockSsorWorkspace {
+  std::vector<PetscInt> li, lj;
+  std::vector<PetscScalar> la, diagonal;
+  std::vector<PetscReal> d, inv_d, sqrt_d, z, off, rhat, p, q, dx;
+};
+PetscErrorCode blockSsorCg(Mat A, const std::vector<Vec> &b, const std::vector<Vec> &x, PetscReal rtol,
+                           const std::vector<PetscReal> &atol, PetscInt max_it, BlockCgResult *result,
+                           const std::vector<Vec> *diagonal_shift = nullptr,
+                           BlockSsorWorkspace *workspace = nullptr);
 
 } // namespace granular_isph

@@ -134,6 +134,9 @@ struct Config {
   // 0.05 ~ nu dt/dx^2 = 7 on a 3D lattice; the block Jacobi-CG still paid at a margin of 0.036 on the
   // sloshing tank (docs/performance.md round 5)
   double visc_jacobi_margin = 0.05;
+  // the block solve's preconditioner: SSOR by Eisenstat's trick (0.6 of Jacobi's iterations at the same
+  // cost an iteration, docs/performance.md session 6) or Jacobi
+  bool visc_block_ssor = true;
   PetscInt visc_pc_reuse = 10; // steps one preconditioner serves (1: rebuilt every step)
   PetscInt ppe_pc_reuse = 10;
   double visc_pc_reuse_growth = 1.5;

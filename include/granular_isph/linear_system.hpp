@@ -6,6 +6,8 @@
 // assembly never mallocs; the KSP is created once with its options prefix and reused.
 #include "granular_isph/config.hpp"
 
+#include "granular_isph/block_cg.hpp"
+
 #include <petscksp.h>
 
 #include <cstdint>
@@ -130,6 +132,8 @@ public:
   // iterations and no set-up (solveJacobiBlock solves several right-hand sides of it together). Only
   // when the user gave no -<prefix>pc_type. The margin is measured for every operator.
   void setJacobiMargin(double margin) { jacobi_margin_ = margin; }
+  // The preconditioner of solveJacobiBlock: SSOR (blockSsorCg, the default) or Jacobi (blockJacobiCg).
+  void setBlockSsor(bool ssor) { block_ssor_ = ssor; }
   // Whether the last operator got Jacobi through the margin rule.
   bool usingJacobi() const { return jacobi_; }
   // max_operators > 1: a preconditioner, once built, serves up to that many successive operators (rows
@@ -167,9 +171,9 @@ public:
   PetscErrorCode solve(Vec b, Vec x, Vec reference, const char *system, long long step, SolveReport *report,
                        double operator_scale = -1.0);
   // For an operator the margin rule gave Jacobi (usingJacobi()): solves A x_c = b_c for every column
-  // together (blockJacobiCg: one pass over A per iteration for all columns), each column to the test
-  // solve() would apply to it alone (reference[c], operator_scale). No null space. diagonal_shift (may
-  // be null, else one vector a column): column c's operator is A + diag(diagonal_shift[c]).
+  // together (blockSsorCg or blockJacobiCg: one pass over A per iteration for all columns), each column to
+  // the test solve() would apply to it alone (reference[c], operator_scale). No null space. diagonal_shift
+  // (may be null, else one vector a column): column c's operator is A + diag(diagonal_shift[c]).
   PetscErrorCode solveJacobiBlock(const std::vector<Vec> &b, const std::vector<Vec> &x,
                                   const std::vector<Vec> &reference, const char *system, long long step,
                                   std::vector<SolveReport> *reports, double operator_scale,
@@ -195,6 +199,8 @@ private:
   double pc_matrix_threshold_ = 0.4;
   double jacobi_margin_ = 0.0;
   bool jacobi_ = false; // the PC is Jacobi through the margin rule (else the configured one)
+  bool block_ssor_ = true;
+  BlockSsorWorkspace ssor_workspace_;
   PetscBool user_pc_type_ = PETSC_FALSE;
   PetscReal user_atol_ = -1.0;
   bool rebuilt_ = true;

@@ -1,0 +1,446 @@
+// Block CG with the symmetric Gauss-Seidel (SSOR, omega = 1) preconditioner of each rank's diagonal
+// block, applied by Eisenstat's trick (Eisenstat 1981, "Efficient implementation of a class of
+// preconditioned conjugate gradient methods", SIAM J. Sci. Stat. Comput. 2(1)): with A = L + D + U + A_o
+// (A_o: the columns of other ranks) and C = (D + L) D^-1/2, CG runs on C^-1 A C^-T, whose product is
+//   t = (D + U)^-1 D^1/2 p,   z = (D + L)^-1 (D^1/2 p - D t + A_o t),   C^-1 A C^-T p = D^1/2 (t + z):
+// one backward sweep over U and one forward sweep over L, together one pass over A, where the plain
+// SSOR-preconditioned CG needs a product and two sweeps. The columns are interleaved as in the Jacobi
+// version (block_cg.cpp), so each pass serves all of them.
+#include "granular_isph/block_cg.hpp"
+
+#include "block_cg_parts.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace granular_isph {
+
+namespace {
+using block_cg::events;
+using block_cg::interleave;
+
+// This rank's rows of A as the sweeps read them: the strictly lower part of the diagonal block, copied
+// into its own CSR arrays (local columns, each row ascending: endRow), which serves both sweeps because
+// the block is symmetric (U = L^T); the off-rank block with its columns numbered among the ghosts, and
+// the scatter that gathers the ghosts' values of an interleaved vector. The copy is what makes a sweep
+// cost half a pass: a sweep over the full rows that skips their other half streams nearly all of them
+// from memory (measured: the two sweeps then took 1.9 times a product with A).
+struct LocalRows {
+  explicit LocalRows(BlockSsorWorkspace *ws) : li(ws->li), lj(ws->lj), la(ws->la), diagonal(ws->diagonal) {}
+  Mat diagonal_block = nullptr, off_block = nullptr;
+  PetscInt n = 0, ghosts = 0;
+  std::vector<PetscInt> &li, &lj;
+  std::vector<PetscScalar> &la, &diagonal; // diagonal: a_ii (0 where a row has none)
+  const PetscInt *oia = nullptr, *oja = nullptr;
+  const PetscScalar *oa = nullptr;
+  VecScatter scatter = nullptr;
+  Vec ghost = nullptr;
+
+  PetscErrorCode setUp(Mat A, PetscInt k, Vec interleaved) {
+    PetscFunctionBeginUser;
+    PetscBool mpi = PETSC_FALSE;
+    PetscCall(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(A), MATMPIAIJ, &mpi));
+    const PetscInt *garray = nullptr;
+    if (mpi) {
+      PetscCall(MatMPIAIJGetSeqAIJ(A, &diagonal_block, &off_block, &garray));
+    } else {
+      PetscBool seq = PETSC_FALSE;
+      PetscCall(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(A), MATSEQAIJ, &seq));
+      PetscCheck(seq, PetscObjectComm(reinterpret_cast<PetscObject>(A)), PETSC_ERR_SUP,
+                 "blockSsorCg: an AIJ matrix is needed");
+      diagonal_block = A;
+    }
+    PetscBool done = PETSC_FALSE;
+    const PetscInt *ia, *ja;
+    const PetscScalar *a;
+    PetscCall(MatGetRowIJ(diagonal_block, 0, PETSC_FALSE, PETSC_FALSE, &n, &ia, &ja, &done));
+    PetscCheck(done, PETSC_COMM_SELF, PETSC_ERR_SUP, "blockSsorCg: no CSR access to the diagonal block");
+    PetscCall(MatSeqAIJGetArrayRead(diagonal_block, &a));
+    li.resize(n + 1);
+    diagonal.resize(n);
+    li[0] = 0;
+    for (PetscInt i = 0; i < n; ++i) {
+      const PetscInt *d = std::lower_bound(ja + ia[i], ja + ia[i + 1], i);
+      li[i + 1] = li[i] + static_cast<PetscInt>(d - (ja + ia[i]));
+      diagonal[i] = d < ja + ia[i + 1] && *d == i ? a[d - ja] : 0.0;
+    }
+    lj.resize(li[n]);
+    la.resize(li[n]);
+    for (PetscInt i = 0; i < n; ++i) {
+      std::copy(ja + ia[i], ja + ia[i] + (li[i + 1] - li[i]), lj.begin() + li[i]);
+      std::copy(a + ia[i], a + ia[i] + (li[i + 1] - li[i]), la.begin() + li[i]);
+    }
+    PetscCall(MatSeqAIJRestoreArrayRead(diagonal_block, &a));
+    PetscInt rows_restored; // MatRestoreRowIJ clears the count it is given
+    PetscCall(MatRestoreRowIJ(diagonal_block, 0, PETSC_FALSE, PETSC_FALSE, &rows_restored, &ia, &ja, &done));
+    if (off_block) {
+      PetscInt rows;
+      PetscCall(MatGetSize(off_block, &rows, &ghosts));
+    }
+    if (ghosts > 0) {
+      PetscInt m;
+      PetscCall(MatGetRowIJ(off_block, 0, PETSC_FALSE, PETSC_FALSE, &m, &oia, &oja, &done));
+      PetscCheck(done && m == n, PETSC_COMM_SELF, PETSC_ERR_SUP,
+                 "blockSsorCg: no CSR access to the off-diagonal block");
+      PetscCall(MatSeqAIJGetArrayRead(off_block, &oa));
+      IS from;
+      PetscCall(ISCreateBlock(PETSC_COMM_SELF, k, ghosts, garray, PETSC_COPY_VALUES, &from));
+      PetscCall(VecCreateSeq(PETSC_COMM_SELF, k * ghosts, &ghost));
+      PetscCall(VecScatterCreate(interleaved, from, ghost, nullptr, &scatter));
+      PetscCall(ISDestroy(&from));
+    }
+    PetscFunctionReturn(0);
+  }
+
+  PetscErrorCode destroy() {
+    PetscFunctionBeginUser;
+    PetscBool done;
+    if (oa) PetscCall(MatSeqAIJRestoreArrayRead(off_block, &oa));
+    if (oia) {
+      PetscInt m;
+      PetscCall(MatRestoreRowIJ(off_block, 0, PETSC_FALSE, PETSC_FALSE, &m, &oia, &oja, &done));
+    }
+    PetscCall(VecScatterDestroy(&scatter));
+    PetscCall(VecDestroy(&ghost));
+    PetscFunctionReturn(0);
+  }
+
+  // off = A_o t (all rows; zero where a row has no off-rank column), t: interleaved Vec with k columns
+  PetscErrorCode offRankProduct(PetscInt k, Vec t, std::vector<PetscReal> *off) const {
+    PetscFunctionBeginUser;
+    std::fill(off->begin(), off->end(), 0.0);
+    if (ghosts == 0) PetscFunctionReturn(0);
+    PetscCall(VecScatterBegin(scatter, t, ghost, INSERT_VALUES, SCATTER_FORWARD));
+    PetscCall(VecScatterEnd(scatter, t, ghost, INSERT_VALUES, SCATTER_FORWARD));
+    const PetscScalar *g;
+    PetscCall(VecGetArrayRead(ghost, &g));
+    for (PetscInt i = 0; i < n; ++i)
+      for (PetscInt e = oia[i]; e < oia[i + 1]; ++e)
+        for (PetscInt c = 0; c < k; ++c) (*off)[k * i + c] += oa[e] * g[k * oja[e] + c];
+    PetscCall(VecRestoreArrayRead(ghost, &g));
+    PetscFunctionReturn(0);
+  }
+};
+
+// y = (L + D + L^T) x + A_o x for an interleaved Vec x (d: each column's diagonal, interleaved): one pass
+// over L serves both triangles
+template <int K>
+PetscErrorCode symmetricProduct(const LocalRows &m, const std::vector<PetscReal> &d, Vec x, PetscReal *y,
+                                std::vector<PetscReal> *off) {
+  PetscFunctionBeginUser;
+  PetscCall(m.offRankProduct(K, x, off));
+  const PetscScalar *xx;
+  PetscCall(VecGetArrayRead(x, &xx));
+  const PetscInt *li = m.li.data(), *lj = m.lj.data();
+  const PetscScalar *la = m.la.data();
+  for (PetscInt e = 0; e < K * m.n; ++e) y[e] = d[e] * xx[e] + (*off)[e];
+  for (PetscInt i = 0; i < m.n; ++i) {
+    PetscReal s[K] = {};
+    for (PetscInt e = li[i]; e < li[i + 1]; ++e) {
+      const PetscInt j = lj[e];
+      const PetscReal v = la[e];
+      for (int c = 0; c < K; ++c) {
+        s[c] += v * xx[K * j + c];
+        y[K * j + c] += v * xx[K * i + c];
+      }
+    }
+    for (int c = 0; c < K; ++c) y[K * i + c] += s[c];
+  }
+  PetscCall(VecRestoreArrayRead(x, &xx));
+  PetscFunctionReturn(0);
+}
+
+// z = (D + L)^-1 w row by row, then out(i, z_i): w(i, c) gives the right-hand side, inv_d the inverse of
+// each column's diagonal (interleaved, K columns)
+template <int K, class Rhs, class Out>
+void forwardSweep(const LocalRows &m, const PetscReal *inv_d, Rhs w, PetscReal *z, Out out) {
+  const PetscInt *li = m.li.data(), *lj = m.lj.data();
+  const PetscScalar *la = m.la.data();
+  for (PetscInt i = 0; i < m.n; ++i) {
+    PetscReal s[K];
+    for (int c = 0; c < K; ++c) s[c] = w(i, c);
+    for (PetscInt e = li[i]; e < li[i + 1]; ++e) {
+      const PetscInt j = lj[e];
+      const PetscReal v = la[e];
+      for (int c = 0; c < K; ++c) s[c] -= v * z[K * j + c];
+    }
+    for (int c = 0; c < K; ++c) z[K * i + c] = s[c] * inv_d[K * i + c];
+    out(i, z + K * i);
+  }
+}
+
+// t = (D + U)^-1 y with U = L^T, from the last row up: once t_i is known, row i of L carries it to the
+// rows j < i it couples to (t_j -= a_ij t_i), so the sweep reads L as the forward one does
+template <int K, class Rhs>
+void backwardSweep(const LocalRows &m, const PetscReal *inv_d, Rhs y, PetscReal *t) {
+  const PetscInt *li = m.li.data(), *lj = m.lj.data();
+  const PetscScalar *la = m.la.data();
+  for (PetscInt e = 0; e < K * m.n; ++e) t[e] = y(e / K, static_cast<int>(e % K));
+  for (PetscInt i = m.n - 1; i >= 0; --i) {
+    PetscReal ti[K];
+    for (int c = 0; c < K; ++c) ti[c] = t[K * i + c] *= inv_d[K * i + c];
+    for (PetscInt e = li[i]; e < li[i + 1]; ++e) {
+      const PetscInt j = lj[e];
+      const PetscReal v = la[e];
+      for (int c = 0; c < K; ++c) t[K * j + c] -= v * ti[c];
+    }
+  }
+}
+
+// Everything one solve needs, with the column count K fixed at compile time for the sweeps.
+template <int K>
+struct SsorCg {
+  const LocalRows &m;
+  std::vector<PetscReal> &d, &inv_d, &sqrt_d, &z, &off;
+  Vec t = nullptr; // the backward sweep's result, a Vec for the ghost scatter
+
+  // q = C^-1 A C^-T p (the header's formula), and pq[c] = p_c . q_c on this rank
+  PetscErrorCode apply(const PetscReal *p, PetscReal *q, PetscReal *pq) {
+    PetscFunctionBeginUser;
+    PetscScalar *tt;
+    PetscCall(VecGetArray(t, &tt));
+    backwardSweep<K>(
+        m, inv_d.data(), [&](PetscInt i, int c) { return sqrt_d[K * i + c] * p[K * i + c]; }, tt);
+    PetscCall(VecRestoreArray(t, &tt));
+    PetscCall(m.offRankProduct(K, t, &off));
+    PetscCall(VecGetArray(t, &tt));
+    forwardSweep<K>(
+        m, inv_d.data(),
+        [&](PetscInt i, int c) {
+          const PetscInt e = K * i + c;
+          return sqrt_d[e] * p[e] - d[e] * tt[e] + off[e];
+        },
+        z.data(),
+        [&](PetscInt i, const PetscReal *zi) {
+          for (int c = 0; c < K; ++c) {
+            const PetscInt e = K * i + c;
+            q[e] = sqrt_d[e] * (tt[e] + zi[c]);
+            pq[c] += p[e] * q[e];
+          }
+        });
+    PetscCall(VecRestoreArray(t, &tt));
+    PetscFunctionReturn(0);
+  }
+
+  // r = C rhat = (D + L) u with u = D^-1/2 rhat (the true residual of the recurrence): its squared norm per
+  // column (u in z, the scratch of the sweeps)
+  void trueResidualSquares(const PetscReal *rhat, PetscReal *sums) {
+    for (PetscInt e = 0; e < K * m.n; ++e) z[e] = rhat[e] * inv_d[e] * sqrt_d[e];
+    std::fill(sums, sums + K, 0.0);
+    const PetscInt *li = m.li.data(), *lj = m.lj.data();
+    const PetscScalar *la = m.la.data();
+    for (PetscInt i = 0; i < m.n; ++i) {
+      PetscReal s[K];
+      for (int c = 0; c < K; ++c) s[c] = d[K * i + c] * z[K * i + c];
+      for (PetscInt e = li[i]; e < li[i + 1]; ++e) {
+        const PetscInt j = lj[e];
+        const PetscReal v = la[e];
+        for (int c = 0; c < K; ++c) s[c] += v * z[K * j + c];
+      }
+      for (int c = 0; c < K; ++c) sums[c] += s[c] * s[c];
+    }
+  }
+};
+
+template <int K>
+PetscErrorCode ssorCg(Mat A, const LocalRows &rows, const std::vector<Vec> &b, const std::vector<Vec> &x,
+                      PetscReal rtol, const std::vector<PetscReal> &atol, PetscInt max_it,
+                      BlockCgResult *result, const std::vector<Vec> *diagonal_shift, BlockSsorWorkspace *ws) {
+  PetscFunctionBeginUser;
+  MPI_Comm comm = PetscObjectComm(reinterpret_cast<PetscObject>(A));
+  const PetscInt n = rows.n;
+  SsorCg<K> s{rows, ws->d, ws->inv_d, ws->sqrt_d, ws->z, ws->off};
+  s.z.resize(K * n);
+  s.off.resize(K * n);
+  // each column's diagonal a_ii + s_c[i]; SSOR needs it positive (A + diag(s_c) SPD has it so)
+  s.d.resize(K * n);
+  for (int c = 0; c < K; ++c) {
+    const PetscScalar *ss = nullptr;
+    if (diagonal_shift) PetscCall(VecGetArrayRead((*diagonal_shift)[c], &ss));
+    for (PetscInt i = 0; i < n; ++i) s.d[K * i + c] = rows.diagonal[i] + (ss ? ss[i] : 0.0);
+    if (diagonal_shift) PetscCall(VecRestoreArrayRead((*diagonal_shift)[c], &ss));
+  }
+  PetscReal smallest = s.d.empty() ? 1.0 : *std::min_element(s.d.begin(), s.d.end());
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &smallest, 1, MPIU_REAL, MPI_MIN, comm));
+  if (!(smallest > 0)) {
+    result->breakdown = true;
+    PetscFunctionReturn(0);
+  }
+  s.inv_d.resize(K * n);
+  s.sqrt_d.resize(K * n);
+  for (PetscInt e = 0; e < K * n; ++e) {
+    s.inv_d[e] = 1.0 / s.d[e];
+    s.sqrt_d[e] = std::sqrt(s.d[e]);
+  }
+
+  // r0 = b - A x0, then rhat = C^-1 r0 = D^1/2 (D + L)^-1 r0
+  Vec X;
+  PetscCall(VecCreateMPI(comm, K * n, PETSC_DETERMINE, &X));
+  PetscCall(VecDuplicate(X, &s.t));
+  PetscCall(interleave(x, X, true));
+  std::vector<PetscReal> &rhat = ws->rhat, &p = ws->p, &q = ws->q, &dx = ws->dx, sums(3 * K, 0.0);
+  rhat.resize(K * n);
+  p.resize(K * n);
+  q.resize(K * n);
+  dx.assign(K * n, 0.0);
+  {
+    PetscCall(PetscLogEventBegin(events().ssor_apply, A, 0, 0, 0));
+    std::vector<PetscReal> &r0 = q; // q is free until the first iteration
+    PetscCall(symmetricProduct<K>(rows, s.d, X, r0.data(), &s.off));
+    PetscCall(PetscLogEventEnd(events().ssor_apply, A, 0, 0, 0));
+    for (int c = 0; c < K; ++c) {
+      const PetscScalar *bb;
+      PetscCall(VecGetArrayRead(b[c], &bb));
+      for (PetscInt i = 0; i < n; ++i) {
+        const PetscInt e = K * i + c;
+        sums[c] += bb[i] * bb[i];
+        r0[e] = bb[i] - r0[e];
+        sums[K + c] += r0[e] * r0[e];
+      }
+      PetscCall(VecRestoreArrayRead(b[c], &bb));
+    }
+    const PetscReal *rr = r0.data();
+    forwardSweep<K>(
+        rows, s.inv_d.data(), [&](PetscInt i, int c) { return rr[K * i + c]; }, s.z.data(),
+        [&](PetscInt i, const PetscReal *zi) {
+          for (int c = 0; c < K; ++c) {
+            const PetscInt e = K * i + c;
+            rhat[e] = s.sqrt_d[e] * zi[c];
+            p[e] = rhat[e];
+            sums[2 * K + c] += rhat[e] * rhat[e];
+          }
+        });
+  }
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, sums.data(), 3 * K, MPIU_REAL, MPI_SUM, comm));
+  // ratio[c] = |r_c| / |rhat_c| at the last true residual: the stopping test estimates |r_c| from the
+  // recurrence's |rhat_c| and computes the true one (half a pass) only when the estimate passes
+  PetscReal rho[K], ratio[K], limit[K];
+  bool active[K];
+  for (int c = 0; c < K; ++c) {
+    result->rhs_norm[c] = std::sqrt(sums[c]);
+    result->residual[c] = std::sqrt(sums[K + c]);
+    rho[c] = sums[2 * K + c];
+    ratio[c] = rho[c] > 0 ? result->residual[c] / std::sqrt(rho[c]) : 1.0;
+    limit[c] = std::max(rtol * result->rhs_norm[c], atol[c]);
+    active[c] = !(result->residual[c] <= limit[c]);
+  }
+  auto any_active = [&] { return std::any_of(active, active + K, [](bool v) { return v; }); };
+
+  for (PetscInt it = 0; any_active() && it < max_it; ++it) {
+    PetscCall(PetscLogEventBegin(events().ssor_apply, A, 0, 0, 0));
+    PetscReal pq[K] = {};
+    PetscCall(s.apply(p.data(), q.data(), pq));
+    PetscCall(PetscLogEventEnd(events().ssor_apply, A, 0, 0, 0));
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, pq, K, MPIU_REAL, MPI_SUM, comm));
+    PetscReal alpha[K] = {};
+    for (int c = 0; c < K; ++c) {
+      if (!active[c]) continue;
+      if (!(pq[c] > 0) || !std::isfinite(pq[c])) result->breakdown = true;
+      alpha[c] = rho[c] / pq[c];
+    }
+    if (result->breakdown) break;
+    PetscReal next[K] = {};
+    for (PetscInt i = 0; i < n; ++i)
+      for (int c = 0; c < K; ++c) {
+        const PetscInt e = K * i + c;
+        dx[e] += alpha[c] * p[e];
+        rhat[e] -= alpha[c] * q[e];
+        next[c] += rhat[e] * rhat[e];
+      }
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, next, K, MPIU_REAL, MPI_SUM, comm));
+    bool check = false;
+    for (int c = 0; c < K; ++c) {
+      if (!active[c]) continue;
+      ++result->iterations[c];
+      result->residual[c] = ratio[c] * std::sqrt(next[c]); // the estimate until checked
+      if (!std::isfinite(next[c])) result->breakdown = true;
+      check = check || result->residual[c] <= limit[c];
+    }
+    if (result->breakdown) break;
+    if (check) {
+      PetscReal true_sums[K];
+      s.trueResidualSquares(rhat.data(), true_sums);
+      PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, true_sums, K, MPIU_REAL, MPI_SUM, comm));
+      for (int c = 0; c < K; ++c) {
+        if (!active[c]) continue;
+        result->residual[c] = std::sqrt(true_sums[c]);
+        if (next[c] > 0) ratio[c] = result->residual[c] / std::sqrt(next[c]);
+      }
+    }
+    // p = rhat + beta p for the columns still iterating (the others keep p: beta 1 and no rhat)
+    PetscReal beta[K], keep[K];
+    for (int c = 0; c < K; ++c) {
+      beta[c] = 1.0;
+      keep[c] = 0.0;
+      if (!active[c]) continue;
+      beta[c] = next[c] / rho[c];
+      rho[c] = next[c];
+      active[c] = !(check && result->residual[c] <= limit[c]);
+      if (active[c])
+        keep[c] = 1.0;
+      else
+        beta[c] = 1.0;
+    }
+    for (PetscInt i = 0; i < n; ++i)
+      for (int c = 0; c < K; ++c) p[K * i + c] = keep[c] * rhat[K * i + c] + beta[c] * p[K * i + c];
+  }
+  result->converged = !result->breakdown && !any_active();
+
+  // x = x0 + C^-T dx = x0 + (D + U)^-1 D^1/2 dx
+  PetscScalar *xx;
+  PetscCall(VecGetArray(X, &xx));
+  backwardSweep<K>(
+      rows, s.inv_d.data(), [&](PetscInt i, int c) { return s.sqrt_d[K * i + c] * dx[K * i + c]; },
+      s.z.data());
+  for (PetscInt e = 0; e < K * n; ++e) xx[e] += s.z[e];
+  PetscCall(VecRestoreArray(X, &xx));
+  PetscCall(interleave(x, X, false));
+  for (Vec *v : {&X, &s.t}) PetscCall(VecDestroy(v));
+  PetscFunctionReturn(0);
+}
+} // namespace
+
+PetscErrorCode blockSsorCg(Mat A, const std::vector<Vec> &b, const std::vector<Vec> &x, PetscReal rtol,
+                           const std::vector<PetscReal> &atol, PetscInt max_it, BlockCgResult *result,
+                           const std::vector<Vec> *diagonal_shift, BlockSsorWorkspace *workspace) {
+  PetscFunctionBeginUser;
+  BlockSsorWorkspace local;
+  BlockSsorWorkspace *ws = workspace ? workspace : &local;
+  const PetscInt k = static_cast<PetscInt>(b.size());
+  PetscCheck(k >= 1 && k <= 3 && x.size() == b.size() && atol.size() == b.size() &&
+                 (!diagonal_shift || diagonal_shift->size() == b.size()),
+             PETSC_COMM_SELF, PETSC_ERR_ARG_SIZ,
+             "blockSsorCg: 1 to 3 columns, as many b, x, atol and shifts");
+  PetscCall(PetscLogEventBegin(events().ssor_solve, A, 0, 0, 0));
+  result->iterations.assign(k, 0);
+  result->residual.assign(k, 0.0);
+  result->rhs_norm.assign(k, 0.0);
+  result->converged = false;
+  result->breakdown = false;
+  LocalRows rows(ws);
+  {
+    Vec interleaved; // the layout of the vectors whose ghosts the sweeps gather
+    PetscInt n, N;
+    PetscCall(MatGetLocalSize(A, &n, nullptr));
+    PetscCall(MatGetSize(A, &N, nullptr));
+    PetscCall(VecCreateMPI(PetscObjectComm(reinterpret_cast<PetscObject>(A)), k * n, k * N, &interleaved));
+    PetscCall(rows.setUp(A, k, interleaved));
+    PetscCall(VecDestroy(&interleaved));
+  }
+  switch (k) {
+  case 1:
+    PetscCall(ssorCg<1>(A, rows, b, x, rtol, atol, max_it, result, diagonal_shift, ws));
+    break;
+  case 2:
+    PetscCall(ssorCg<2>(A, rows, b, x, rtol, atol, max_it, result, diagonal_shift, ws));
+    break;
+  default:
+    PetscCall(ssorCg<3>(A, rows, b, x, rtol, atol, max_it, result, diagonal_shift, ws));
+    break;
+  }
+  PetscCall(rows.destroy());
+  PetscCall(PetscLogEventEnd(events().ssor_solve, A, 0, 0, 0));
+  PetscFunctionReturn(0);
+}
+
+} // namespace granular_isph
