@@ -238,6 +238,23 @@ PetscErrorCode Simulation::prepare() {
       limit = 10.0 * std::sqrt(2.0 * std::sqrt(g2) * std::sqrt(diagonal2)) + 10.0;
     }
     if (!(max_speed_ <= limit)) PetscCall(reportFastestParticle());
+    if (!(max_speed_ <= limit) && config_.viscosity_scheme == ViscosityScheme::Explicit) {
+      // a mu(I) viscosity falls as the shear rate grows, so an explicit run beyond its limit may grow
+      // by less than -explicit_growth_limit a step and reach the speed limit first: name the cause
+      double nu_max = 0.0;
+      const double *nu = store_.real(fields_.viscosity);
+      const std::int64_t *kind = store_.integer(fields_.kind);
+      for (std::size_t i = 0; i < store_.numOwned(); ++i)
+        if (kind[i] == kFluid) nu_max = std::max(nu_max, nu[i]);
+      PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &nu_max, 1, MPI_DOUBLE, MPI_MAX, comm_));
+      const double dt_limit = 0.125 * config_.h() * config_.h() / std::max(nu_max, 1e-300);
+      PetscCheck(
+          !(clock_.dt > dt_limit), comm_, PETSC_ERR_NOT_CONVERGED,
+          "step %lld: the explicit viscous step is unstable: the maximum speed %g m/s exceeds -speed_limit "
+          "%g m/s, with dt = %g s above about 0.125 h^2/nu = %g s (largest viscosity nu = %g m2/s); the "
+          "last good output is intact. Use -viscosity_scheme implicit or a smaller -dt",
+          static_cast<long long>(clock_.step), max_speed_, limit, clock_.dt, dt_limit, nu_max);
+    }
     PetscCheck(
         max_speed_ <= limit, comm_, PETSC_ERR_NOT_CONVERGED,
         "step %lld: the maximum speed %g m/s exceeds -speed_limit %g m/s: the flow diverged; the last good "

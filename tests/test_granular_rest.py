@@ -5,7 +5,10 @@ mu(I), mu_s = tan 30 deg, rho 1500, free surface on top, gravity), dt = 1e-3 s:
    and the pressure on the centre line is within 0.5 % of rho g H of rho g (H - y);
  - the explicit viscous mode at the same dt stops within 20 steps with its instability message, for
    -nu_max 1e4 and 1e8 (0.125 h^2 / nu = 1.1e-8 s and 1.1e-12 s; at nu_max 1, 9 times the limit, the
-   speed grows by less than the detector's factor 10 per step and -speed_limit stops it at step 21);
+   speed grows by less than the detector's factor 10 per step and -speed_limit stops it at step 21).
+   The message comes from the growth detector or from the speed limit, which names the explicit limit
+   too: the mu(I) viscosity falls as the shear rate grows (to 9.5 m2/s at nu_max 1e4 by step 12), so
+   the growth per step is chaotic and may stay below the factor 10 until the speed limit is reached;
  - without gravity the pressure is 0 everywhere (I = infinity) and the shear rate 0: 100 steps stay
    exactly at rest with nu = 0 and nothing non-finite.
 docs/stability.md, "Rheology at the extremes", has the measurements at dx 1 cm and the 1e5-step run."""
