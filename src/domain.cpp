@@ -155,13 +155,16 @@ PetscErrorCode Domain::migrate(ParticleStore *store, int position, int id, int g
     for (std::size_t k = 0; k < received; ++k) cursor = store->unpack(n + k, kMigrate | kCarry, cursor);
     for (std::size_t k = 0; k < received; ++k) keep.push_back(n + k);
   }
-  // 3. order by (cell, id): deterministic whatever the arrival order
+  // 3. order by (cell, x, id): deterministic whatever the arrival order; x within a cell is the order in
+  // which the neighbour search reads a cell (buildNeighborList), so the pairs come out by index
   x = store->real(position);
   const std::int64_t *ids = store->integer(id);
   std::vector<std::int64_t> cell(store->numLocal());
   for (auto i : keep) cell[i] = grid_.cellOf(&x[3 * i]);
   std::sort(keep.begin(), keep.end(), [&](std::size_t a, std::size_t b) {
-    return cell[a] != cell[b] ? cell[a] < cell[b] : ids[a] < ids[b];
+    if (cell[a] != cell[b]) return cell[a] < cell[b];
+    if (x[3 * a] != x[3 * b]) return x[3 * a] < x[3 * b];
+    return ids[a] < ids[b];
   });
   store->permuteOwned(keep);
   // 4. rows of the distributed matrices

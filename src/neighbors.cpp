@@ -56,9 +56,10 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
     }
     for (int a = 0; a < 3; ++a) n[a] = cmax[a] - cmin[a] + 1;
   }
-  // Cells in lexicographic order (x fastest), particles of a cell in index order: with the owned
-  // particles sorted by the domain's cells, every particle's owned neighbours come out in ascending
-  // index order, and so do the matrix columns built from them.
+  // Cells in lexicographic order (x fastest), particles of a cell in x order (then index order): a row
+  // of cells x - 1 .. x + 1 is then one range sorted by x, which a binary search cuts to the support.
+  // With the owned particles sorted by the domain's cells and x (Domain::migrate), every particle's
+  // owned neighbours come out in ascending index order, and so do the matrix columns built from them.
   auto cellOf = [&](std::size_t i) {
     const std::array<int, 3> &c = coords[i];
     return (static_cast<std::int64_t>(c[2] - cmin[2]) * n[1] + (c[1] - cmin[1])) * n[0] + (c[0] - cmin[0]);
@@ -71,6 +72,18 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
   std::vector<std::int64_t> fill(start.begin(), start.end() - 1);
   std::vector<int> sorted(nlocal);
   for (std::size_t i = 0; i < nlocal; ++i) sorted[fill[cell[i]]++] = static_cast<int>(i);
+  // by x within each cell: an insertion sort, as the owned particles arrive sorted and only the ghosts
+  // (after them in index order) move
+  for (std::int64_t c = 0; c < ncells; ++c)
+    for (std::int64_t k = start[c] + 1; k < start[c + 1]; ++k) {
+      const int v = sorted[k];
+      std::int64_t m = k;
+      for (; m > start[c] &&
+             x[3 * static_cast<std::size_t>(sorted[m - 1])] > x[3 * static_cast<std::size_t>(v)];
+           --m)
+        sorted[m] = sorted[m - 1];
+      sorted[m] = v;
+    }
   // positions in cell order, one array per axis: the distance test below runs over contiguous
   // candidate ranges and vectorises
   std::vector<double> xs[3];
@@ -83,8 +96,23 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
   // one particle's pairs before they are appended: neighbours and squared distances, then W and F
   std::vector<int> hit_j(256);
   std::vector<double> hit_r2(256), hit_w, hit_f;
+  // the cells' lower corner and edge, for the distance of a row of cells from a particle
+  double base[3], edge[3];
+  for (int a = 0; a < 3; ++a) {
+    base[a] = grid ? grid->lo()[a] : lo[a];
+    edge[a] = grid ? grid->edge()[a] : support;
+  }
+  // distance along axis a from coordinate v to the slab of absolute cell coordinate c (0 inside): a
+  // lower bound for every particle binned there (the grid clamps ghosts outside it into its outer
+  // cells, which only puts them farther)
+  auto slabGap = [&](int a, int c, double v) {
+    const double below = base[a] + c * edge[a] - v, above = v - (base[a] + (c + 1) * edge[a]);
+    return std::max(0.0, std::max(below, above));
+  };
   // 2. pairs of each owned particle: per row of cells (z, y), the cells x - 1 .. x + 1 are one
-  // contiguous range of the cell-ordered particles
+  // contiguous range of the particles, sorted by x. A row whose (y, z) distance d from the particle is
+  // beyond the support is skipped, and the others are cut by binary search to |x - x_i| < sqrt(s^2 - d^2):
+  // 0.46 of the candidates of the whole rows in 3D with cells of edge s (docs/theory.md 4), the same pairs.
   list->j.reserve(nowned * (d == 2 ? 30 : 110));
   for (std::size_t i = 0; i < nowned; ++i) {
     const std::int64_t ci = cell[i];
@@ -96,7 +124,16 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
     for (int z = std::max(0, cz - 1); z <= std::min(n[2] - 1, cz + 1); ++z)
       for (int y = std::max(0, cy - 1); y <= std::min(n[1] - 1, cy + 1); ++y) {
         const std::int64_t row = (static_cast<std::int64_t>(z) * n[1] + y) * n[0];
-        const std::int64_t begin = start[row + x0], end = start[row + x1 + 1];
+        const double gy = y == cy ? 0.0 : slabGap(1, y + cmin[1], yi);
+        const double gz = z == cz || d == 2 ? 0.0 : slabGap(2, z + cmin[2], zi);
+        const double chord2 = support2 - gy * gy - gz * gz;
+        if (chord2 <= 0) continue;
+        const double chord = std::sqrt(chord2);
+        const double *row_x = xs[0].data();
+        const std::int64_t begin =
+            std::lower_bound(row_x + start[row + x0], row_x + start[row + x1 + 1], xi - chord) - row_x;
+        const std::int64_t end =
+            std::upper_bound(row_x + begin, row_x + start[row + x1 + 1], xi + chord) - row_x;
         const std::size_t m = static_cast<std::size_t>(end - begin);
         if (r2.size() < m) r2.resize(2 * m);
         if (hit_j.size() < hits + m) {

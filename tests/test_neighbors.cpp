@@ -28,11 +28,12 @@ TEST(NeighborList, OnDomainCellsAscendingAndSamePairsAsThePlainGrid) {
     for (int y = 0; y < n; ++y)
       for (int x = 0; x < n; ++x)
         points.push_back({(x + 0.5) * dx + u(rng), (y + 0.5) * dx + u(rng), (z + 0.5) * dx + u(rng)});
-  // the store order of Domain::migrate: by cell, then by a stable key (here the lattice index)
+  // the store order of Domain::migrate: by cell, then by x, then by a stable key (here the lattice index)
   std::vector<std::size_t> order(points.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return grid.cellOf(points[a].data()) < grid.cellOf(points[b].data());
+    const std::int64_t ca = grid.cellOf(points[a].data()), cb = grid.cellOf(points[b].data());
+    return ca != cb ? ca < cb : points[a][0] < points[b][0];
   });
   ParticleStore store;
   const CoreFields f = registerCoreFields(&store);
