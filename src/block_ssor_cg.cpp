@@ -1,8 +1,10 @@
-// Block CG with the symmetric Gauss-Seidel (SSOR, omega = 1) preconditioner of each rank's diagonal
-// block, applied by Eisenstat's trick (Eisenstat 1981, "Efficient implementation of a class of
-// preconditioned conjugate gradient methods", SIAM J. Sci. Stat. Comput. 2(1)): with A = L + D + U + A_o
-// (A_o: the columns of other ranks) and C = (D + L) D^-1/2, CG runs on C^-1 A C^-T, whose product is
-//   t = (D + U)^-1 D^1/2 p,   z = (D + L)^-1 (D^1/2 p - D t + A_o t),   C^-1 A C^-T p = D^1/2 (t + z):
+// Block CG with the SSOR preconditioner of each rank's diagonal block, applied by Eisenstat's trick
+// (Eisenstat 1981, "Efficient implementation of a class of preconditioned conjugate gradient methods",
+// SIAM J. Sci. Stat. Comput. 2(1)): with A = L + D + U + A_o (A_o: the columns of other ranks),
+// D' = D / omega and C = (D' + L) D^-1/2 (the SSOR matrix up to a factor, which CG does not see), CG
+// runs on C^-1 A C^-T, whose product is
+//   t = (D' + U)^-1 D^1/2 p,   z = (D' + L)^-1 (D^1/2 p + (D - 2 D') t + A_o t),
+//   C^-1 A C^-T p = D^1/2 (t + z):
 // one backward sweep over U and one forward sweep over L, together one pass over A, where the plain
 // SSOR-preconditioned CG needs a product and two sweeps. The columns are interleaved as in the Jacobi
 // version (block_cg.cpp), so each pass serves all of them.
@@ -192,6 +194,7 @@ template <int K>
 struct SsorCg {
   const LocalRows &m;
   std::vector<PetscReal> &d, &inv_d, &sqrt_d, &z, &off;
+  PetscReal omega; // inv_d holds omega / d: the sweeps' diagonal is D / omega
   Vec t = nullptr; // the backward sweep's result, a Vec for the ghost scatter
 
   // q = C^-1 A C^-T p (the header's formula), and pq[c] = p_c . q_c on this rank
@@ -208,7 +211,7 @@ struct SsorCg {
         m, inv_d.data(),
         [&](PetscInt i, int c) {
           const PetscInt e = K * i + c;
-          return sqrt_d[e] * p[e] - d[e] * tt[e] + off[e];
+          return sqrt_d[e] * p[e] + (1.0 - 2.0 / omega) * d[e] * tt[e] + off[e];
         },
         z.data(),
         [&](PetscInt i, const PetscReal *zi) {
@@ -222,16 +225,16 @@ struct SsorCg {
     PetscFunctionReturn(0);
   }
 
-  // r = C rhat = (D + L) u with u = D^-1/2 rhat (the true residual of the recurrence): its squared norm per
+  // r = C rhat = (D' + L) u with u = D^-1/2 rhat (the true residual of the recurrence): its squared norm per
   // column (u in z, the scratch of the sweeps)
   void trueResidualSquares(const PetscReal *rhat, PetscReal *sums) {
-    for (PetscInt e = 0; e < K * m.n; ++e) z[e] = rhat[e] * inv_d[e] * sqrt_d[e];
+    for (PetscInt e = 0; e < K * m.n; ++e) z[e] = rhat[e] / sqrt_d[e];
     std::fill(sums, sums + K, 0.0);
     const PetscInt *li = m.li.data(), *lj = m.lj.data();
     const PetscScalar *la = m.la.data();
     for (PetscInt i = 0; i < m.n; ++i) {
       PetscReal s[K];
-      for (int c = 0; c < K; ++c) s[c] = d[K * i + c] * z[K * i + c];
+      for (int c = 0; c < K; ++c) s[c] = d[K * i + c] / omega * z[K * i + c];
       for (PetscInt e = li[i]; e < li[i + 1]; ++e) {
         const PetscInt j = lj[e];
         const PetscReal v = la[e];
@@ -245,11 +248,12 @@ struct SsorCg {
 template <int K>
 PetscErrorCode ssorCg(Mat A, const LocalRows &rows, const std::vector<Vec> &b, const std::vector<Vec> &x,
                       PetscReal rtol, const std::vector<PetscReal> &atol, PetscInt max_it,
-                      BlockCgResult *result, const std::vector<Vec> *diagonal_shift, BlockSsorWorkspace *ws) {
+                      BlockCgResult *result, const std::vector<Vec> *diagonal_shift, BlockSsorWorkspace *ws,
+                      PetscReal omega) {
   PetscFunctionBeginUser;
   MPI_Comm comm = PetscObjectComm(reinterpret_cast<PetscObject>(A));
   const PetscInt n = rows.n;
-  SsorCg<K> s{rows, ws->d, ws->inv_d, ws->sqrt_d, ws->z, ws->off};
+  SsorCg<K> s{rows, ws->d, ws->inv_d, ws->sqrt_d, ws->z, ws->off, omega};
   s.z.resize(K * n);
   s.off.resize(K * n);
   // each column's diagonal a_ii + s_c[i]; SSOR needs it positive (A + diag(s_c) SPD has it so)
@@ -269,7 +273,7 @@ PetscErrorCode ssorCg(Mat A, const LocalRows &rows, const std::vector<Vec> &b, c
   s.inv_d.resize(K * n);
   s.sqrt_d.resize(K * n);
   for (PetscInt e = 0; e < K * n; ++e) {
-    s.inv_d[e] = 1.0 / s.d[e];
+    s.inv_d[e] = s.omega / s.d[e];
     s.sqrt_d[e] = std::sqrt(s.d[e]);
   }
 
@@ -402,7 +406,8 @@ PetscErrorCode ssorCg(Mat A, const LocalRows &rows, const std::vector<Vec> &b, c
 
 PetscErrorCode blockSsorCg(Mat A, const std::vector<Vec> &b, const std::vector<Vec> &x, PetscReal rtol,
                            const std::vector<PetscReal> &atol, PetscInt max_it, BlockCgResult *result,
-                           const std::vector<Vec> *diagonal_shift, BlockSsorWorkspace *workspace) {
+                           const std::vector<Vec> *diagonal_shift, BlockSsorWorkspace *workspace,
+                           PetscReal omega) {
   PetscFunctionBeginUser;
   BlockSsorWorkspace local;
   BlockSsorWorkspace *ws = workspace ? workspace : &local;
@@ -411,6 +416,8 @@ PetscErrorCode blockSsorCg(Mat A, const std::vector<Vec> &b, const std::vector<V
                  (!diagonal_shift || diagonal_shift->size() == b.size()),
              PETSC_COMM_SELF, PETSC_ERR_ARG_SIZ,
              "blockSsorCg: 1 to 3 columns, as many b, x, atol and shifts");
+  PetscCheck(omega > 0 && omega < 2, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "blockSsorCg: the relaxation factor %g must be in (0, 2)", static_cast<double>(omega));
   PetscCall(PetscLogEventBegin(events().ssor_solve, A, 0, 0, 0));
   result->iterations.assign(k, 0);
   result->residual.assign(k, 0.0);
@@ -429,18 +436,22 @@ PetscErrorCode blockSsorCg(Mat A, const std::vector<Vec> &b, const std::vector<V
   }
   switch (k) {
   case 1:
-    PetscCall(ssorCg<1>(A, rows, b, x, rtol, atol, max_it, result, diagonal_shift, ws));
+    PetscCall(ssorCg<1>(A, rows, b, x, rtol, atol, max_it, result, diagonal_shift, ws, omega));
     break;
   case 2:
-    PetscCall(ssorCg<2>(A, rows, b, x, rtol, atol, max_it, result, diagonal_shift, ws));
+    PetscCall(ssorCg<2>(A, rows, b, x, rtol, atol, max_it, result, diagonal_shift, ws, omega));
     break;
   default:
-    PetscCall(ssorCg<3>(A, rows, b, x, rtol, atol, max_it, result, diagonal_shift, ws));
+    PetscCall(ssorCg<3>(A, rows, b, x, rtol, atol, max_it, result, diagonal_shift, ws, omega));
     break;
   }
   PetscCall(rows.destroy());
   PetscCall(PetscLogEventEnd(events().ssor_solve, A, 0, 0, 0));
   PetscFunctionReturn(0);
+}
+
+PetscReal ssorRelaxation(PetscReal margin) {
+  return 1.0 + 0.6 * (1.0 - std::sqrt(std::min<PetscReal>(1.0, std::max<PetscReal>(0.0, margin))));
 }
 
 } // namespace granular_isph

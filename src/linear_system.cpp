@@ -480,6 +480,7 @@ PetscErrorCode LinearSolver::setOperator(Mat A, bool constant_null_space,
     else
       PetscCall(dominanceMargin(A, &margin));
     const bool jacobi = margin >= jacobi_margin_;
+    margin_ = margin;
     // (the PetscInfo macro casts old-style, which -Werror refuses)
     PetscCall(PetscInfo_Private(
         PETSC_FUNCTION_NAME, reinterpret_cast<PetscObject>(ksp_), "%s: dominance margin %g, rule %g: %s\n",
@@ -794,7 +795,8 @@ PetscErrorCode LinearSolver::solveJacobiBlock(const std::vector<Vec> &b, const s
     PetscCall(residualFloor(reference[c], operator_scale, &floor[c]));
   BlockCgResult result;
   if (block_ssor_)
-    PetscCall(blockSsorCg(op_, b, x, rtol, floor, maxits, &result, diagonal_shift, &ssor_workspace_));
+    PetscCall(blockSsorCg(op_, b, x, rtol, floor, maxits, &result, diagonal_shift, &ssor_workspace_,
+                          block_ssor_omega_ > 0 ? block_ssor_omega_ : ssorRelaxation(margin_)));
   else
     PetscCall(blockJacobiCg(op_, b, x, rtol, floor, maxits, &result, diagonal_shift));
   reports->assign(b.size(), SolveReport{});

@@ -64,7 +64,7 @@ PetscErrorCode Simulation::setFromOptions() {
     PetscCall(ppe_.setUp(comm_, config_.ppe_laplacian));
     ppe_.linearSolver().setPcMatrix(config_.ppe_pc_matrix, config_.ppe_pc_matrix_threshold);
     visc_.setReuse(config_.visc_pc_reuse, config_.visc_pc_reuse_growth);
-    visc_.setBlockSsor(config_.visc_block_ssor);
+    visc_.setBlockSsor(config_.visc_block_ssor, config_.visc_block_ssor_omega);
     ppe_.linearSolver().setReuse(config_.ppe_pc_reuse, config_.ppe_pc_reuse_growth);
   }
   PetscFunctionReturn(0);

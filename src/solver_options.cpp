@@ -134,6 +134,16 @@ PetscErrorCode solverOptionsFromOptions(MPI_Comm comm, Config *c) {
                        "trick) or jacobi",
                        block_pc_names, &block_pc));
   c->visc_block_ssor = block_pc == 0;
+  if (c->visc_block_ssor || c->help) {
+    PetscCall(
+        readReal(ctx, "-visc_block_ssor_omega",
+                 "SSOR relaxation factor of the block solve, in (0, 2); 0 = 1 + 0.6 (1 - sqrt(margin)) from "
+                 "the matrix's dominance margin (docs/theory.md 9.1) [-]",
+                 &c->visc_block_ssor_omega));
+    GISPH_INPUT_CHECK(
+        c->visc_block_ssor_omega == 0 || (c->visc_block_ssor_omega > 0 && c->visc_block_ssor_omega < 2),
+        "-visc_block_ssor_omega %g: must be 0 (from the margin) or in (0, 2)", c->visc_block_ssor_omega);
+  }
   int method = static_cast<int>(c->free_surface_method);
   PetscCall(readChoice(
       ctx, "-free_surface_method",

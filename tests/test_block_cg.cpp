@@ -224,6 +224,41 @@ TEST_P(BlockCg, IndefiniteOperatorIsReportedNotConverged) {
 
 INSTANTIATE_TEST_SUITE_P(Preconditioners, BlockCg, ::testing::Values("jacobi", "ssor"));
 
+// Over-relaxed SSOR (omega 1.4, Eisenstat's trick with D' = D / omega) against PETSc's CG with PCSOR at
+// the same omega: the same iterations within one, the same solution; and fewer iterations than at
+// omega 1 on this weakly dominant operator (the point of the relaxation)
+TEST(BlockSsorCg, RelaxedAsPetscSorAtTheSameOmega) {
+  const MPI_Comm comm = PETSC_COMM_WORLD;
+  Mat A;
+  ASSERT_EQ(shiftedLaplacian(comm, 0.2, &A), 0);
+  const double rtol = 1e-8, omega = 1.4;
+  Vec b, x, reference;
+  MatCreateVecs(A, &x, &b);
+  fill(b, 1.0, 0.0);
+  VecSet(x, 0.0);
+  VecDuplicate(x, &reference);
+  VecSet(reference, 0.0);
+  KSP ksp = referenceCg(comm, A, rtol, "ssor");
+  PC pc;
+  KSPGetPC(ksp, &pc);
+  PCSORSetOmega(pc, omega);
+  ASSERT_EQ(KSPSolve(ksp, b, reference), 0);
+  PetscInt its;
+  KSPGetIterationNumber(ksp, &its);
+  BlockCgResult relaxed, plain;
+  ASSERT_EQ(blockSsorCg(A, {b}, {x}, rtol, {0.0}, 1000, &relaxed, nullptr, nullptr, omega), 0);
+  EXPECT_TRUE(relaxed.converged);
+  EXPECT_NEAR(relaxed.iterations[0], its, 1);
+  EXPECT_LE(relaxed.residual[0], rtol * relaxed.rhs_norm[0]);
+  EXPECT_LT(relativeDifference(x, reference), 100 * rtol);
+  VecSet(x, 0.0);
+  ASSERT_EQ(blockSsorCg(A, {b}, {x}, rtol, {0.0}, 1000, &plain, nullptr, nullptr, 1.0), 0);
+  EXPECT_LT(relaxed.iterations[0], plain.iterations[0]);
+  KSPDestroy(&ksp);
+  for (Vec *v : {&b, &x, &reference}) VecDestroy(v);
+  MatDestroy(&A);
+}
+
 // What SSOR is for: on the same operator and right-hand sides it needs well under Jacobi's iterations
 // (0.6 of them on the sloshing tank's viscous matrix, docs/performance.md), at one pass over A each.
 TEST(BlockSsorCg, NeedsFewerIterationsThanJacobi) {

@@ -28,16 +28,16 @@ PetscErrorCode blockJacobiCg(Mat A, const std::vector<Vec> &b, const std::vector
                              const std::vector<PetscReal> &atol, PetscInt max_it, BlockCgResult *result,
                              const std::vector<Vec> *diagonal_shift = nullptr);
 
-// The same solve and test with the symmetric Gauss-Seidel preconditioner of each rank's diagonal block
-// (SSOR, omega = 1, block Jacobi across ranks), applied by Eisenstat's trick so that an iteration costs
-// about one pass over A like Jacobi's but takes about 0.6 of its iterations (src/block_ssor_cg.cpp). A
-// must be an AIJ matrix, symmetric with a positive diagonal (of A + diag(s_c)); a non-positive one is
-// reported as a breakdown. Only A's lower triangle and diagonal on each rank and its off-rank block are
-// read: the solve is that of the symmetric matrix they define. The recurrence's residual |r_c| is that of the
-// transformed system times the ratio last measured; the true |b_c - A x_c| of the recurrence (half a pass)
-// decides every stop, as for Jacobi. residual: the last true one, or the estimate after max_it. workspace
-// (may be null): arrays kept from one solve to the next (the copy of A's lower part and the CG vectors,
-// about 1.5 times A's values), so that their pages are touched once and not every step.
+// The same solve and test with the SSOR preconditioner (relaxation factor omega in (0, 2); 1: symmetric
+// Gauss-Seidel) of each rank's diagonal block (block Jacobi across ranks), applied by Eisenstat's trick so
+// that an iteration costs about one pass over A like Jacobi's but takes about 0.6 of its iterations
+// (src/block_ssor_cg.cpp). A must be an AIJ matrix, symmetric with a positive diagonal (of A + diag(s_c)); a
+// non-positive one is reported as a breakdown. Only A's lower triangle and diagonal on each rank and its
+// off-rank block are read: the solve is that of the symmetric matrix they define. The recurrence's residual
+// |r_c| is that of the transformed system times the ratio last measured; the true |b_c - A x_c| of the
+// recurrence (half a pass) decides every stop, as for Jacobi. residual: the last true one, or the estimate
+// after max_it. workspace (may be null): arrays kept from one solve to the next (the copy of A's lower part
+// and the CG vectors, about 1.5 times A's values), so that their pages are touched once and not every step.
 struct BlockSsorWorkspace {
   std::vector<PetscInt> li, lj;
   std::vector<PetscScalar> la, diagonal;
@@ -46,6 +46,11 @@ struct BlockSsorWorkspace {
 PetscErrorCode blockSsorCg(Mat A, const std::vector<Vec> &b, const std::vector<Vec> &x, PetscReal rtol,
                            const std::vector<PetscReal> &atol, PetscInt max_it, BlockCgResult *result,
                            const std::vector<Vec> *diagonal_shift = nullptr,
-                           BlockSsorWorkspace *workspace = nullptr);
+                           BlockSsorWorkspace *workspace = nullptr, PetscReal omega = 1.0);
+
+// The relaxation factor for a matrix whose rows are diagonally dominant by at least `margin`
+// (dominanceMargin): 1 + 0.6 (1 - sqrt(margin)), a fit to the best of omega = 1.0-1.6 on the sloshing
+// tank's viscous matrix at margins 0.79, 0.27 and 0.068 (best 1.0, 1.3 and 1.4-1.5; docs/theory.md 9.1).
+PetscReal ssorRelaxation(PetscReal margin);
 
 } // namespace granular_isph

@@ -137,7 +137,8 @@ struct Config {
   // the block solve's preconditioner: SSOR by Eisenstat's trick (0.6 of Jacobi's iterations at the same
   // cost an iteration, docs/performance.md session 6) or Jacobi
   bool visc_block_ssor = true;
-  PetscInt visc_pc_reuse = 10; // steps one preconditioner serves (1: rebuilt every step)
+  double visc_block_ssor_omega = 0.0; // 0: from the dominance margin (ssorRelaxation)
+  PetscInt visc_pc_reuse = 10;        // steps one preconditioner serves (1: rebuilt every step)
   PetscInt ppe_pc_reuse = 10;
   double visc_pc_reuse_growth = 1.5;
   double ppe_pc_reuse_growth = 1.5;

@@ -132,8 +132,12 @@ public:
   // iterations and no set-up (solveJacobiBlock solves several right-hand sides of it together). Only
   // when the user gave no -<prefix>pc_type. The margin is measured for every operator.
   void setJacobiMargin(double margin) { jacobi_margin_ = margin; }
-  // The preconditioner of solveJacobiBlock: SSOR (blockSsorCg, the default) or Jacobi (blockJacobiCg).
-  void setBlockSsor(bool ssor) { block_ssor_ = ssor; }
+  // The preconditioner of solveJacobiBlock: SSOR (blockSsorCg, the default) or Jacobi (blockJacobiCg);
+  // omega: SSOR's relaxation factor, 0 = ssorRelaxation of the operator's dominance margin.
+  void setBlockSsor(bool ssor, double omega = 0.0) {
+    block_ssor_ = ssor;
+    block_ssor_omega_ = omega;
+  }
   // Whether the last operator got Jacobi through the margin rule.
   bool usingJacobi() const { return jacobi_; }
   // max_operators > 1: a preconditioner, once built, serves up to that many successive operators (rows
@@ -198,6 +202,8 @@ private:
   PcMatrix pc_matrix_ = PcMatrix::Full;
   double pc_matrix_threshold_ = 0.4;
   double jacobi_margin_ = 0.0;
+  double margin_ = 0.0; // the dominance margin of the last operator (when the rule measured it)
+  double block_ssor_omega_ = 0.0;
   bool jacobi_ = false; // the PC is Jacobi through the margin rule (else the configured one)
   bool block_ssor_ = true;
   BlockSsorWorkspace ssor_workspace_;

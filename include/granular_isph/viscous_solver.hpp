@@ -58,7 +58,7 @@ public:
   // Preconditioner reuse (LinearSolver::setReuse) for every component's solver.
   void setReuse(PetscInt max_operators, double growth);
   // The block solve's preconditioner (LinearSolver::setBlockSsor).
-  void setBlockSsor(bool ssor) { solver_.setBlockSsor(ssor); }
+  void setBlockSsor(bool ssor, double omega) { solver_.setBlockSsor(ssor, omega); }
   // Adds to `force` the viscous force on each wall particle in the last predict (viscousWallForces,
   // plus the full-stress term when it was used).
   void wallForces(const IsphContext &ctx, double *force) const;
