@@ -339,6 +339,10 @@ PetscErrorCode ssorCg(Mat A, const LocalRows &rows, const std::vector<Vec> &b, c
     PetscReal alpha[K] = {};
     for (int c = 0; c < K; ++c) {
       if (!active[c]) continue;
+      if (rho[c] == 0) { // solved exactly while waiting for the others: p = 0, nothing left to do
+        active[c] = false;
+        continue;
+      }
       if (!(pq[c] > 0) || !std::isfinite(pq[c])) result->breakdown = true;
       alpha[c] = rho[c] / pq[c];
     }
@@ -352,13 +356,16 @@ PetscErrorCode ssorCg(Mat A, const LocalRows &rows, const std::vector<Vec> &b, c
         next[c] += rhat[e] * rhat[e];
       }
     PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, next, K, MPIU_REAL, MPI_SUM, comm));
-    bool check = false;
+    // the true residuals are computed when every column still iterating has an estimate below its limit:
+    // a pass serves all columns whether they iterate or not, so a column that could stop earlier goes on
+    // until the last one can, and one check (half a pass) a solve suffices
+    bool check = true;
     for (int c = 0; c < K; ++c) {
       if (!active[c]) continue;
       ++result->iterations[c];
       result->residual[c] = ratio[c] * std::sqrt(next[c]); // the estimate until checked
       if (!std::isfinite(next[c])) result->breakdown = true;
-      check = check || result->residual[c] <= limit[c];
+      check = check && result->residual[c] <= limit[c];
     }
     if (result->breakdown) break;
     if (check) {

@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -115,8 +116,10 @@ TEST_P(BlockCg, EachColumnAsItsOwnCgSmallColumnToItsOwnTolerance) {
   BlockCgResult result;
   ASSERT_EQ(blockCg(GetParam(), A, b, x, rtol, {0.0, 0.0, 0.0}, 1000, &result), 0);
   EXPECT_TRUE(result.converged);
+  // SSOR stops every column with the last one (a pass serves all of them): the slowest column's count
+  const PetscInt slowest = *std::max_element(its.begin(), its.end());
   for (int c = 0; c < 3; ++c) {
-    EXPECT_NEAR(result.iterations[c], its[c], 1) << "column " << c;
+    EXPECT_NEAR(result.iterations[c], GetParam() == "ssor" ? slowest : its[c], 1) << "column " << c;
     EXPECT_GT(result.iterations[c], 4) << "column " << c; // not solved by the initial guess
     EXPECT_LE(result.residual[c], rtol * result.rhs_norm[c]) << "column " << c;
     // both meet |r| <= rtol |b|; the condition number of this A is below 10
@@ -180,8 +183,9 @@ TEST_P(BlockCg, PerColumnDiagonalShiftIsEachColumnsOwnOperator) {
   BlockCgResult result;
   ASSERT_EQ(blockCg(GetParam(), A, b, x, rtol, {0.0, 0.0, 0.0}, 1000, &result, &shift), 0);
   EXPECT_TRUE(result.converged);
+  const PetscInt slowest = *std::max_element(its.begin(), its.end());
   for (int c = 0; c < 3; ++c) {
-    EXPECT_NEAR(result.iterations[c], its[c], 1) << "column " << c;
+    EXPECT_NEAR(result.iterations[c], GetParam() == "ssor" ? slowest : its[c], 1) << "column " << c;
     EXPECT_LE(result.residual[c], rtol * result.rhs_norm[c]) << "column " << c;
     EXPECT_LT(relativeDifference(x[c], reference[c]), 20 * rtol) << "column " << c;
   }

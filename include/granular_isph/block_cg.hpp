@@ -35,8 +35,10 @@ PetscErrorCode blockJacobiCg(Mat A, const std::vector<Vec> &b, const std::vector
 // non-positive one is reported as a breakdown. Only A's lower triangle and diagonal on each rank and its
 // off-rank block are read: the solve is that of the symmetric matrix they define. The recurrence's residual
 // |r_c| is that of the transformed system times the ratio last measured; the true |b_c - A x_c| of the
-// recurrence (half a pass) decides every stop, as for Jacobi. residual: the last true one, or the estimate
-// after max_it. workspace (may be null): arrays kept from one solve to the next (the copy of A's lower part
+// recurrence (half a pass) decides every stop, as for Jacobi. The columns stop together, when the last
+// one meets its test (a pass serves all of them, so going on costs nothing and one check a solve
+// suffices): iterations are then the same for all. residual: the last true one, or the estimate after
+// max_it. workspace (may be null): arrays kept from one solve to the next (the copy of A's lower part
 // and the CG vectors, about 1.5 times A's values), so that their pages are touched once and not every step.
 struct BlockSsorWorkspace {
   std::vector<PetscInt> li, lj;
