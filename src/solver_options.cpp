@@ -119,12 +119,12 @@ PetscErrorCode solverOptionsFromOptions(MPI_Comm comm, Config *c) {
   PetscCall(readPcMatrix(ctx, "ppe", &c->ppe_pc_matrix, &c->ppe_pc_matrix_threshold));
   PetscCall(readPcReuse(ctx, "visc", &c->visc_pc_reuse, &c->visc_pc_reuse_growth));
   PetscCall(readPcReuse(ctx, "ppe", &c->ppe_pc_reuse, &c->ppe_pc_reuse_growth));
-  PetscCall(
-      readReal(ctx, "-visc_jacobi_margin",
-               "the viscous system uses Jacobi instead of BoomerAMG when every row is diagonally dominant by "
-               "at least this margin, min (a_ii - sum|a_ij|)/a_ii (small nu dt/dx^2), and then solves the "
-               "velocity components together (block Jacobi-CG); 0 = never; a given -visc_pc_type wins [-]",
-               &c->visc_jacobi_margin));
+  PetscCall(readReal(
+      ctx, "-visc_jacobi_margin",
+      "the viscous system uses Jacobi instead of BoomerAMG when every row is diagonally dominant by "
+      "at least this margin, min (a_ii - sum|a_ij|)/a_ii (small nu dt/dx^2), and then solves the "
+      "velocity components together (block CG, -visc_block_pc); 0 = never; a given -visc_pc_type wins [-]",
+      &c->visc_jacobi_margin));
   GISPH_INPUT_CHECK(c->visc_jacobi_margin >= 0 && c->visc_jacobi_margin <= 1,
                     "-visc_jacobi_margin %g: must be in [0, 1]", c->visc_jacobi_margin);
   int block_pc = c->visc_block_ssor ? 0 : 1;
