@@ -38,6 +38,7 @@ struct LocalRows {
   VecScatter scatter = nullptr;
   Vec ghost = nullptr;
 
+  // interleaved: a vector of the layout whose ghost values the scatter gathers
   PetscErrorCode setUp(Mat A, PetscInt k, Vec interleaved) {
     PetscFunctionBeginUser;
     PetscBool mpi = PETSC_FALSE;
@@ -107,18 +108,24 @@ struct LocalRows {
     PetscFunctionReturn(0);
   }
 
-  // off = A_o t (all rows; zero where a row has no off-rank column), t: interleaved Vec with k columns
+  // off = A_o t, t: interleaved Vec with k columns. Only the rows with off-rank columns are written: the
+  // others' entries are zero from the start of the solve (ssorCg) and stay so, so the sweeps' hot loop
+  // does not clear the whole vector every product.
   PetscErrorCode offRankProduct(PetscInt k, Vec t, std::vector<PetscReal> *off) const {
     PetscFunctionBeginUser;
-    std::fill(off->begin(), off->end(), 0.0);
     if (ghosts == 0) PetscFunctionReturn(0);
     PetscCall(VecScatterBegin(scatter, t, ghost, INSERT_VALUES, SCATTER_FORWARD));
     PetscCall(VecScatterEnd(scatter, t, ghost, INSERT_VALUES, SCATTER_FORWARD));
     const PetscScalar *g;
     PetscCall(VecGetArrayRead(ghost, &g));
-    for (PetscInt i = 0; i < n; ++i)
-      for (PetscInt e = oia[i]; e < oia[i + 1]; ++e)
-        for (PetscInt c = 0; c < k; ++c) (*off)[k * i + c] += oa[e] * g[k * oja[e] + c];
+    for (PetscInt i = 0; i < n; ++i) {
+      if (oia[i] == oia[i + 1]) continue;
+      for (PetscInt c = 0; c < k; ++c) {
+        PetscReal sum = 0.0;
+        for (PetscInt e = oia[i]; e < oia[i + 1]; ++e) sum += oa[e] * g[k * oja[e] + c];
+        (*off)[k * i + c] = sum;
+      }
+    }
     PetscCall(VecRestoreArrayRead(ghost, &g));
     PetscFunctionReturn(0);
   }
@@ -152,8 +159,8 @@ PetscErrorCode symmetricProduct(const LocalRows &m, const std::vector<PetscReal>
   PetscFunctionReturn(0);
 }
 
-// z = (D + L)^-1 w row by row, then out(i, z_i): w(i, c) gives the right-hand side, inv_d the inverse of
-// each column's diagonal (interleaved, K columns)
+// z = (D' + L)^-1 w row by row, then out(i, z_i): w(i, c) gives the right-hand side, inv_d the inverse of
+// each column's sweep diagonal D' = D / omega (interleaved, K columns)
 template <int K, class Rhs, class Out>
 void forwardSweep(const LocalRows &m, const PetscReal *inv_d, Rhs w, PetscReal *z, Out out) {
   const PetscInt *li = m.li.data(), *lj = m.lj.data();
@@ -171,7 +178,7 @@ void forwardSweep(const LocalRows &m, const PetscReal *inv_d, Rhs w, PetscReal *
   }
 }
 
-// t = (D + U)^-1 y with U = L^T, from the last row up: once t_i is known, row i of L carries it to the
+// t = (D' + U)^-1 y with U = L^T, from the last row up: once t_i is known, row i of L carries it to the
 // rows j < i it couples to (t_j -= a_ij t_i), so the sweep reads L as the forward one does
 template <int K, class Rhs>
 void backwardSweep(const LocalRows &m, const PetscReal *inv_d, Rhs y, PetscReal *t) {
@@ -246,16 +253,16 @@ struct SsorCg {
 };
 
 template <int K>
-PetscErrorCode ssorCg(Mat A, const LocalRows &rows, const std::vector<Vec> &b, const std::vector<Vec> &x,
-                      PetscReal rtol, const std::vector<PetscReal> &atol, PetscInt max_it,
-                      BlockCgResult *result, const std::vector<Vec> *diagonal_shift, BlockSsorWorkspace *ws,
-                      PetscReal omega) {
+PetscErrorCode ssorCg(Mat A, const LocalRows &rows, Vec X, const std::vector<Vec> &b,
+                      const std::vector<Vec> &x, PetscReal rtol, const std::vector<PetscReal> &atol,
+                      PetscInt max_it, BlockCgResult *result, const std::vector<Vec> *diagonal_shift,
+                      BlockSsorWorkspace *ws, PetscReal omega) {
   PetscFunctionBeginUser;
   MPI_Comm comm = PetscObjectComm(reinterpret_cast<PetscObject>(A));
   const PetscInt n = rows.n;
   SsorCg<K> s{rows, ws->d, ws->inv_d, ws->sqrt_d, ws->z, ws->off, omega};
   s.z.resize(K * n);
-  s.off.resize(K * n);
+  s.off.assign(K * n, 0.0); // offRankProduct writes only the rows with off-rank columns
   // each column's diagonal a_ii + s_c[i]; SSOR needs it positive (A + diag(s_c) SPD has it so)
   s.d.resize(K * n);
   for (int c = 0; c < K; ++c) {
@@ -277,9 +284,7 @@ PetscErrorCode ssorCg(Mat A, const LocalRows &rows, const std::vector<Vec> &b, c
     s.sqrt_d[e] = std::sqrt(s.d[e]);
   }
 
-  // r0 = b - A x0, then rhat = C^-1 r0 = D^1/2 (D + L)^-1 r0
-  Vec X;
-  PetscCall(VecCreateMPI(comm, K * n, PETSC_DETERMINE, &X));
+  // r0 = b - A x0, then rhat = C^-1 r0 = D^1/2 (D' + L)^-1 r0
   PetscCall(VecDuplicate(X, &s.t));
   PetscCall(interleave(x, X, true));
   std::vector<PetscReal> &rhat = ws->rhat, &p = ws->p, &q = ws->q, &dx = ws->dx, sums(3 * K, 0.0);
@@ -397,7 +402,7 @@ PetscErrorCode ssorCg(Mat A, const LocalRows &rows, const std::vector<Vec> &b, c
   }
   result->converged = !result->breakdown && !any_active();
 
-  // x = x0 + C^-T dx = x0 + (D + U)^-1 D^1/2 dx
+  // x = x0 + C^-T dx = x0 + (D' + U)^-1 D^1/2 dx
   PetscScalar *xx;
   PetscCall(VecGetArray(X, &xx));
   backwardSweep<K>(
@@ -406,7 +411,7 @@ PetscErrorCode ssorCg(Mat A, const LocalRows &rows, const std::vector<Vec> &b, c
   for (PetscInt e = 0; e < K * n; ++e) xx[e] += s.z[e];
   PetscCall(VecRestoreArray(X, &xx));
   PetscCall(interleave(x, X, false));
-  for (Vec *v : {&X, &s.t}) PetscCall(VecDestroy(v));
+  PetscCall(VecDestroy(&s.t));
   PetscFunctionReturn(0);
 }
 } // namespace
@@ -432,27 +437,27 @@ PetscErrorCode blockSsorCg(Mat A, const std::vector<Vec> &b, const std::vector<V
   result->converged = false;
   result->breakdown = false;
   LocalRows rows(ws);
+  Vec X; // the interleaved solution, and the layout of the vectors whose ghosts the sweeps gather
   {
-    Vec interleaved; // the layout of the vectors whose ghosts the sweeps gather
     PetscInt n, N;
     PetscCall(MatGetLocalSize(A, &n, nullptr));
     PetscCall(MatGetSize(A, &N, nullptr));
-    PetscCall(VecCreateMPI(PetscObjectComm(reinterpret_cast<PetscObject>(A)), k * n, k * N, &interleaved));
-    PetscCall(rows.setUp(A, k, interleaved));
-    PetscCall(VecDestroy(&interleaved));
+    PetscCall(VecCreateMPI(PetscObjectComm(reinterpret_cast<PetscObject>(A)), k * n, k * N, &X));
   }
+  PetscCall(rows.setUp(A, k, X));
   switch (k) {
   case 1:
-    PetscCall(ssorCg<1>(A, rows, b, x, rtol, atol, max_it, result, diagonal_shift, ws, omega));
+    PetscCall(ssorCg<1>(A, rows, X, b, x, rtol, atol, max_it, result, diagonal_shift, ws, omega));
     break;
   case 2:
-    PetscCall(ssorCg<2>(A, rows, b, x, rtol, atol, max_it, result, diagonal_shift, ws, omega));
+    PetscCall(ssorCg<2>(A, rows, X, b, x, rtol, atol, max_it, result, diagonal_shift, ws, omega));
     break;
   default:
-    PetscCall(ssorCg<3>(A, rows, b, x, rtol, atol, max_it, result, diagonal_shift, ws, omega));
+    PetscCall(ssorCg<3>(A, rows, X, b, x, rtol, atol, max_it, result, diagonal_shift, ws, omega));
     break;
   }
   PetscCall(rows.destroy());
+  PetscCall(VecDestroy(&X));
   PetscCall(PetscLogEventEnd(events().ssor_solve, A, 0, 0, 0));
   PetscFunctionReturn(0);
 }

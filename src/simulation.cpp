@@ -23,6 +23,11 @@ double bodyForceDtLimit(const Config &c) {
   return g > 0 ? std::sqrt(c.dx / g) : std::numeric_limits<double>::infinity();
 }
 
+// The explicit viscous scheme's stable step for viscosity nu, about 0.125 h^2 / nu (infinite for nu = 0).
+double explicitViscousDtLimit(const Config &c, double nu) {
+  return nu > 0 ? 0.125 * c.h() * c.h() / nu : std::numeric_limits<double>::infinity();
+}
+
 // A step whose fastest particle gets this many times faster than any could is redone (rejectRunawayStep).
 constexpr double kRunawayFactor = 4.0;
 
@@ -247,7 +252,7 @@ PetscErrorCode Simulation::prepare() {
       for (std::size_t i = 0; i < store_.numOwned(); ++i)
         if (kind[i] == kFluid) nu_max = std::max(nu_max, nu[i]);
       PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &nu_max, 1, MPI_DOUBLE, MPI_MAX, comm_));
-      const double dt_limit = 0.125 * config_.h() * config_.h() / std::max(nu_max, 1e-300);
+      const double dt_limit = explicitViscousDtLimit(config_, nu_max);
       PetscCheck(
           !(clock_.dt > dt_limit), comm_, PETSC_ERR_NOT_CONVERGED,
           "step %lld: the explicit viscous step is unstable: the maximum speed %g m/s exceeds -speed_limit "
@@ -475,7 +480,7 @@ PetscErrorCode Simulation::checkExplicitGrowth(const IsphContext &ctx, double dt
       "explicit viscosity needs dt <= about 0.125 h^2/nu = %g s. Use -viscosity_scheme implicit or a "
       "smaller -dt",
       ctx.step, maxima[0], maxima[1], config_.explicit_growth_limit, nu_max,
-      nu_max * dt / (config_.dx * config_.dx), 0.125 * config_.h() * config_.h() / nu_max);
+      nu_max * dt / (config_.dx * config_.dx), explicitViscousDtLimit(config_, nu_max));
   PetscFunctionReturn(0);
 }
 
