@@ -462,11 +462,17 @@ PetscErrorCode LinearSolver::setOperator(Mat A, bool constant_null_space,
                                  &null_space_));
     PetscCall(MatSetNullSpace(A, null_space_));
   }
-  // particles migrate, so the local size changes from step to step: the KSP then needs a reset
+  // particles migrate, so the local size changes from step to step: the KSP then needs a reset.
+  // KSPReset is collective, and a migration between two ranks leaves the others' sizes as they were:
+  // every rank resets when any size changed (resetting on the changed ranks alone hung 3-rank runs at
+  // the first such step, in the next solve's first collective)
   PetscInt m, n, M, N;
   PetscCall(MatGetLocalSize(A, &m, &n));
   PetscCall(MatGetSize(A, &M, &N));
-  if (m != local_rows_ || M != global_rows_) PetscCall(KSPReset(ksp_));
+  int resized = m != local_rows_ || M != global_rows_ ? 1 : 0;
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &resized, 1, MPI_INT, MPI_MAX,
+                             PetscObjectComm(reinterpret_cast<PetscObject>(A))));
+  if (resized) PetscCall(KSPReset(ksp_));
   local_rows_ = m;
   global_rows_ = M;
   op_ = A;
