@@ -128,11 +128,12 @@ PetscErrorCode solverOptionsFromOptions(MPI_Comm comm, Config *c) {
   GISPH_INPUT_CHECK(c->visc_jacobi_margin >= 0 && c->visc_jacobi_margin <= 1,
                     "-visc_jacobi_margin %g: must be in [0, 1]", c->visc_jacobi_margin);
   int block_pc = c->visc_block_ssor ? 0 : 1;
-  PetscCall(readChoice(ctx, "-visc_block_pc",
-                       "preconditioner of the block CG that solves the velocity components together under "
-                       "-visc_jacobi_margin: ssor (symmetric Gauss-Seidel of each rank's rows by Eisenstat's "
-                       "trick) or jacobi",
-                       block_pc_names, &block_pc));
+  PetscCall(
+      readChoice(ctx, "-visc_block_pc",
+                 "preconditioner of the block CG that solves the velocity components together under "
+                 "-visc_jacobi_margin: ssor (symmetric Gauss-Seidel over all rows, the ranks swept in colour "
+                 "order, by Eisenstat's trick) or jacobi",
+                 block_pc_names, &block_pc));
   c->visc_block_ssor = block_pc == 0;
   if (c->visc_block_ssor || c->help) {
     PetscCall(

@@ -83,6 +83,22 @@ KSP referenceCg(MPI_Comm comm, Mat A, double rtol, const std::string &pc_name) {
   return ksp;
 }
 
+// The iterations column c of the block solve must take, against PETSc's CG for that column alone (its):
+// Jacobi the same; SSOR stops every column with the last one (a pass serves all of them), so the
+// slowest column's count, which on more than one rank is an upper bound: PETSc's SOR sweeps each rank's
+// block alone, the block SSOR the whole matrix in the order of the rank colours.
+void expectIterations(const std::string &pc, const BlockCgResult &result, const std::vector<PetscInt> &its) {
+  int size;
+  MPI_Comm_size(PETSC_COMM_WORLD, &size);
+  const PetscInt slowest = *std::max_element(its.begin(), its.end());
+  for (std::size_t c = 0; c < its.size(); ++c) {
+    if (pc == "jacobi" || size == 1)
+      EXPECT_NEAR(result.iterations[c], pc == "ssor" ? slowest : its[c], 1) << "column " << c;
+    else
+      EXPECT_LE(result.iterations[c], slowest + 1) << "column " << c;
+  }
+}
+
 PetscErrorCode blockCg(const std::string &pc, Mat A, const std::vector<Vec> &b, const std::vector<Vec> &x,
                        PetscReal rtol, const std::vector<PetscReal> &atol, PetscInt max_it,
                        BlockCgResult *result, const std::vector<Vec> *diagonal_shift = nullptr) {
@@ -116,10 +132,8 @@ TEST_P(BlockCg, EachColumnAsItsOwnCgSmallColumnToItsOwnTolerance) {
   BlockCgResult result;
   ASSERT_EQ(blockCg(GetParam(), A, b, x, rtol, {0.0, 0.0, 0.0}, 1000, &result), 0);
   EXPECT_TRUE(result.converged);
-  // SSOR stops every column with the last one (a pass serves all of them): the slowest column's count
-  const PetscInt slowest = *std::max_element(its.begin(), its.end());
+  expectIterations(GetParam(), result, its);
   for (int c = 0; c < 3; ++c) {
-    EXPECT_NEAR(result.iterations[c], GetParam() == "ssor" ? slowest : its[c], 1) << "column " << c;
     EXPECT_GT(result.iterations[c], 4) << "column " << c; // not solved by the initial guess
     EXPECT_LE(result.residual[c], rtol * result.rhs_norm[c]) << "column " << c;
     // both meet |r| <= rtol |b|; the condition number of this A is below 10
@@ -183,9 +197,8 @@ TEST_P(BlockCg, PerColumnDiagonalShiftIsEachColumnsOwnOperator) {
   BlockCgResult result;
   ASSERT_EQ(blockCg(GetParam(), A, b, x, rtol, {0.0, 0.0, 0.0}, 1000, &result, &shift), 0);
   EXPECT_TRUE(result.converged);
-  const PetscInt slowest = *std::max_element(its.begin(), its.end());
+  expectIterations(GetParam(), result, its);
   for (int c = 0; c < 3; ++c) {
-    EXPECT_NEAR(result.iterations[c], GetParam() == "ssor" ? slowest : its[c], 1) << "column " << c;
     EXPECT_LE(result.residual[c], rtol * result.rhs_norm[c]) << "column " << c;
     EXPECT_LT(relativeDifference(x[c], reference[c]), 20 * rtol) << "column " << c;
   }
@@ -229,10 +242,16 @@ TEST_P(BlockCg, IndefiniteOperatorIsReportedNotConverged) {
 INSTANTIATE_TEST_SUITE_P(Preconditioners, BlockCg, ::testing::Values("jacobi", "ssor"));
 
 // Over-relaxed SSOR (omega 1.4, Eisenstat's trick with D' = D / omega) against PETSc's CG with PCSOR at
-// the same omega: the same iterations within one, the same solution; and fewer iterations than at
-// omega 1 on this weakly dominant operator (the point of the relaxation)
-TEST(BlockSsorCg, RelaxedAsPetscSorAtTheSameOmega) {
+// the same omega: on one rank the same iterations within one, the same solution; and fewer iterations
+// than at omega 1 on this weakly dominant operator (the point of the relaxation). On more ranks PETSc's
+// SOR sweeps each rank's block alone (block Jacobi across ranks), while the block SSOR sweeps the whole
+// matrix in the order of the rank colours: it must need no more iterations than the same solve on one
+// rank (within 10 % plus one: the order differs; 21 against 19 on 3 ranks), and fewer than PETSc's
+// per-rank SOR.
+TEST(BlockSsorCg, RelaxedAsPetscSorAtTheSameOmegaAndAcrossRanksAsOnOneRank) {
   const MPI_Comm comm = PETSC_COMM_WORLD;
+  int size;
+  MPI_Comm_size(comm, &size);
   Mat A;
   ASSERT_EQ(shiftedLaplacian(comm, 0.2, &A), 0);
   const double rtol = 1e-8, omega = 1.4;
@@ -252,9 +271,25 @@ TEST(BlockSsorCg, RelaxedAsPetscSorAtTheSameOmega) {
   BlockCgResult relaxed, plain;
   ASSERT_EQ(blockSsorCg(A, {b}, {x}, rtol, {0.0}, 1000, &relaxed, nullptr, nullptr, omega), 0);
   EXPECT_TRUE(relaxed.converged);
-  EXPECT_NEAR(relaxed.iterations[0], its, 1);
   EXPECT_LE(relaxed.residual[0], rtol * relaxed.rhs_norm[0]);
   EXPECT_LT(relativeDifference(x, reference), 100 * rtol);
+  if (size == 1) {
+    EXPECT_NEAR(relaxed.iterations[0], its, 1);
+  } else {
+    Mat A_one;
+    ASSERT_EQ(shiftedLaplacian(PETSC_COMM_SELF, 0.2, &A_one), 0);
+    Vec b_one, x_one;
+    MatCreateVecs(A_one, &x_one, &b_one);
+    fill(b_one, 1.0, 0.0);
+    VecSet(x_one, 0.0);
+    BlockCgResult one_rank;
+    ASSERT_EQ(blockSsorCg(A_one, {b_one}, {x_one}, rtol, {0.0}, 1000, &one_rank, nullptr, nullptr, omega), 0);
+    EXPECT_LE(relaxed.iterations[0], 1.1 * one_rank.iterations[0] + 1);
+    EXPECT_LT(relaxed.iterations[0], its) << "PETSc's per-rank SOR: " << its;
+    VecDestroy(&b_one);
+    VecDestroy(&x_one);
+    MatDestroy(&A_one);
+  }
   VecSet(x, 0.0);
   ASSERT_EQ(blockSsorCg(A, {b}, {x}, rtol, {0.0}, 1000, &plain, nullptr, nullptr, 1.0), 0);
   EXPECT_LT(relaxed.iterations[0], plain.iterations[0]);

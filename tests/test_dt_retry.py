@@ -7,8 +7,9 @@ component, at dt/2 and dt/4 fewer, so steps fail at dt and pass at a retried dt.
    the normal dt halved `retries` times (the next step returns to the normal dt);
  - the result is the same physics: the steady profile within 1 % of the analytic solution (centre and
    L2, the tolerance of test_poiseuille);
- - with -dt_retries 0 the same case stops at step 1 with one line naming the viscous solve and exit 2,
-   and the initial output is intact;
+ - with -dt_retries 0 the same case stops at the first step the retrying run had to retry (step 2
+   with the block SSOR swept across the ranks in colour order, step 1 before) with one line naming it and
+   the viscous solve, and exit 2, and the initial output is intact;
  - -dt_retries outside [0, 10] is an input error naming the option."""
 import os
 import sys
@@ -52,12 +53,14 @@ def main():
     results.append((f"steady profile with retried steps: centre error {100 * e['centre_error']:.2f} %, L2 "
                     f"{100 * e['l2_error']:.2f} % <= 1 %", e["centre_error"] <= 0.01 and e["l2_error"] <= 0.01))
     # without retries the same case stops at the first failure, cleanly
+    first_failure = int(s["step"][np.argmax(retried)])
     out = lib.scratch("dt_retry_off")
     proc = lib.run(["-options_file", CASE, *CAP, "-dt_retries", "0", "-output_dir", out], ranks=2, check=False)
     ours = [l for l in proc.stderr.splitlines() if l.startswith("granular_isph:")]
     results.append((f"-dt_retries 0 stops at the failed solve: exit {proc.returncode}, "
                     f"'{ours[0][:90] if ours else ''}...'",
-                    proc.returncode == 2 and len(ours) == 1 and "step 1: the visc solve failed" in ours[0]
+                    proc.returncode == 2 and len(ours) == 1
+                    and f"step {first_failure}: the visc solve failed" in ours[0]
                     and os.path.exists(os.path.join(out, "fields.xmf")) and len(lib.steps(out)) == 1))
     proc = lib.run(["-options_file", CASE, "-dt_retries", "11", "-output_dir", lib.scratch("dt_retry_bad")],
                    ranks=1, check=False)

@@ -29,11 +29,13 @@ PetscErrorCode blockJacobiCg(Mat A, const std::vector<Vec> &b, const std::vector
                              const std::vector<Vec> *diagonal_shift = nullptr);
 
 // The same solve and test with the SSOR preconditioner (relaxation factor omega in (0, 2); 1: symmetric
-// Gauss-Seidel) of each rank's diagonal block (block Jacobi across ranks), applied by Eisenstat's trick so
-// that an iteration costs about one pass over A like Jacobi's but takes about 0.6 of its iterations
-// (src/block_ssor_cg.cpp). A must be an AIJ matrix, symmetric with a positive diagonal (of A + diag(s_c)); a
-// non-positive one is reported as a breakdown. Only A's lower triangle and diagonal on each rank and its
-// off-rank block are read: the solve is that of the symmetric matrix they define. The recurrence's residual
+// Gauss-Seidel) of the whole matrix in one order of all ranks' rows (the ranks coloured so that coupled
+// ranks differ: rank_colouring.hpp), applied by Eisenstat's trick so that an iteration costs about one
+// pass over A like Jacobi's but takes about 0.5 of its iterations (src/block_ssor_cg.cpp). On one rank
+// the order is the natural one. A must be an AIJ matrix, symmetric with a positive diagonal (of
+// A + diag(s_c)); a non-positive one is reported as a breakdown. Only the lower part (in that order) and
+// diagonal of A's diagonal block and its off-rank block are read: the solve is that of the symmetric
+// matrix they define. The recurrence's residual
 // |r_c| is that of the transformed system times the ratio last measured; the true |b_c - A x_c| of the
 // recurrence (half a pass) decides every stop, as for Jacobi. The columns stop together, when the last
 // one meets its test (a pass serves all of them, so going on costs nothing and one check a solve
@@ -41,9 +43,9 @@ PetscErrorCode blockJacobiCg(Mat A, const std::vector<Vec> &b, const std::vector
 // max_it. workspace (may be null): arrays kept from one solve to the next (the copy of A's lower part
 // and the CG vectors, about 1.5 times A's values), so that their pages are touched once and not every step.
 struct BlockSsorWorkspace {
-  std::vector<PetscInt> li, lj;
+  std::vector<PetscInt> li, lj, order, position;
   std::vector<PetscScalar> la, diagonal;
-  std::vector<PetscReal> d, inv_d, sqrt_d, z, off, rhat, p, q, dx;
+  std::vector<PetscReal> d, inv_d, sqrt_d, t, z, off, rhat, p, q, dx;
 };
 PetscErrorCode blockSsorCg(Mat A, const std::vector<Vec> &b, const std::vector<Vec> &x, PetscReal rtol,
                            const std::vector<PetscReal> &atol, PetscInt max_it, BlockCgResult *result,
