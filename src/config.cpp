@@ -326,7 +326,20 @@ std::size_t editDistance(const std::string &a, const std::string &b) {
 }
 } // namespace
 
-PetscErrorCode checkUnusedOptions(const Config &config) {
+namespace {
+// A solver option of the inner solvers that composite preconditioners create at their set-up (block
+// Jacobi and ASM: sub_; multigrid: mg_levels_, mg_coarse_; fieldsplit_, redundant_, telescope_; PCKSP:
+// ksp_): PETSc reads it only in the first solve.
+bool readAtPreconditionerSetUp(const std::string &name) {
+  if (name.rfind("visc_", 0) != 0 && name.rfind("ppe_", 0) != 0) return false;
+  for (const char *inner :
+       {"_sub_", "_mg_", "_fieldsplit_", "_redundant_", "_telescope_", "_ksp_ksp_", "_ksp_pc_"})
+    if (name.find(inner) != std::string::npos) return true;
+  return false;
+}
+} // namespace
+
+PetscErrorCode checkUnusedOptions(const Config &config, SolverOptions solver_options) {
   PetscFunctionBeginUser;
   if (!config.check_unused_options) PetscFunctionReturn(0);
   PetscInt n = 0;
@@ -334,7 +347,9 @@ PetscErrorCode checkUnusedOptions(const Config &config) {
   PetscCall(PetscOptionsLeftGet(nullptr, &n, &names, &values));
   std::string first, first_value;
   for (PetscInt k = 0; k < n && first.empty(); ++k) {
-    first = std::string("-") + names[k];
+    const std::string name = names[k];
+    if (solver_options == SolverOptions::Deferred && readAtPreconditionerSetUp(name)) continue;
+    first = "-" + name;
     first_value = values[k] ? values[k] : "";
   }
   PetscCall(PetscOptionsLeftRestore(nullptr, &n, &names, &values));

@@ -41,7 +41,7 @@ PetscErrorCode runMain(const std::string &case_file) {
   Simulation simulation(PETSC_COMM_WORLD, config);
   PetscCall(simulation.setFromOptions()); // with -help: lists the -visc_ and -ppe_ solver options
   if (help_requested) PetscFunctionReturn(0);
-  PetscCall(checkUnusedOptions(config));
+  PetscCall(checkUnusedOptions(config, SolverOptions::Deferred));
   // 2. scene, decomposition, initial output
   PetscCall(simulation.setUp());
   // 3. time loop

@@ -1,5 +1,7 @@
 """Bad input: each case stops with one clear line ("granular_isph: error: ..." naming the option and
-what is allowed) and a non-zero exit, and leaves the files of an earlier run untouched."""
+what is allowed) and a non-zero exit, and leaves the files of an earlier run untouched. Options of the
+solvers that PETSc reads only at the first preconditioner set-up (-visc_sub_pc_type of bjacobi) are
+accepted, and a misspelt one stops the run after its first step."""
 import hashlib
 import os
 import sys
@@ -97,6 +99,17 @@ def main():
     ours = [l for l in proc.stderr.splitlines() if l.startswith("granular_isph: error:")]
     results.append(("2 ranks: one error line and a non-zero exit", proc.returncode != 0 and len(ours) == 1))
     results.append(("no file of the earlier run changed", tree_digest(out) == before))
+    # the inner solvers' options of a composite preconditioner, which PETSc reads only at its set-up in
+    # the first solve: accepted when right, and a misspelt one is still an error (after the first step)
+    sub = ["-visc_pc_type", "bjacobi", "-visc_jacobi_margin", "0"]
+    proc = lib.run(GOOD + sub + ["-visc_sub_pc_type", "sor", "-output_dir", lib.scratch("sub_pc")], ranks=2,
+                   check=False)
+    results.append((f"-visc_pc_type bjacobi -visc_sub_pc_type sor runs: exit {proc.returncode}", proc.returncode == 0))
+    proc = lib.run(GOOD + sub + ["-visc_sub_pc_tipe", "sor", "-output_dir", lib.scratch("sub_pc_typo")], ranks=2,
+                   check=False)
+    ours = [l for l in proc.stderr.splitlines() if l.startswith("granular_isph: error:")]
+    results.append((f"misspelt -visc_sub_pc_tipe: exit {proc.returncode}, '{ours[0][:80] if ours else ''}'",
+                    proc.returncode == 1 and len(ours) == 1 and "-visc_sub_pc_tipe" in ours[0]))
     return lib.report(results)
 
 

@@ -65,7 +65,12 @@ PREAMBLE = """\
   and options of a model the case does not use: `-motion_omega` without `-motion rotation`,
   `-motion_velocity` without `-motion uniform`, `-nu` with a rheology other than `newtonian`,
   `-scene_rotate_origin` with `-scene_rotate_deg 0`, `-scene_rotate_axis` in 2D. `-check_unused_options
-  false` disables the check. `-help` lists every option, including these conditional ones.
+  false` disables the check. `-help` lists every option, including these conditional ones. The
+  options of the inner solvers that a composite preconditioner creates when it is first set up
+  (`-visc_sub_pc_type` of `-visc_pc_type bjacobi` or `asm`, `-ppe_mg_levels_ksp_type` of `gamg`, and
+  the `_fieldsplit_`, `_redundant_`, `_telescope_`, `_ksp_ksp_` and `_ksp_pc_` ones) are read by PETSc
+  only in the first solve: they are checked after the first step instead (the run then stops after
+  writing step 0).
 * **PETSc's own options pass through**, for example `-log_view` (time per phase of the step) and
   `-info`; PETSc reads them itself. The solver options `-visc_ksp_*`, `-visc_pc_*`, `-ppe_ksp_*` and
   `-ppe_pc_*` are read by the PETSc solvers of the ISPH step: they pass through when that step runs

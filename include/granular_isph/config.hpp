@@ -194,8 +194,13 @@ struct Config {
 PetscErrorCode configFromOptions(MPI_Comm comm, Config *config);
 
 // Stops with one line naming the first option nobody read (PETSc's options-left list), with the
-// nearest option name of ours as a hint.
-PetscErrorCode checkUnusedOptions(const Config &config);
+// nearest option name of ours as a hint. PETSc reads some solver options only when the preconditioner
+// is set up in the first solve (the inner solvers of composite preconditioners: -visc_sub_pc_type of
+// bjacobi or asm, -ppe_mg_levels_ksp_type of gamg, ...), so the check runs twice: before anything is
+// written, for every option but those (SolverOptions::Deferred), and after the first step, for all
+// (SolverOptions::Checked).
+enum class SolverOptions { Deferred, Checked };
+PetscErrorCode checkUnusedOptions(const Config &config, SolverOptions solver_options);
 
 // Reading of the ISPH step options; in solver_options.cpp.
 PetscErrorCode solverOptionsFromOptions(MPI_Comm comm, Config *config);
