@@ -275,7 +275,7 @@ struct SweepVector {
   Vec v = nullptr;
 };
 
-// sum over the ghost entries [begin, end) of part: a_ij g(j, c) for the K columns
+// s_c -= sum over the ghost entries of interface row q in part: a_ij g(j, c), for the K columns
 template <int K>
 void subtractGhosts(const OffRankPart &part, PetscInt q, const PetscScalar *g, PetscReal *s) {
   for (PetscInt e = part.i[q]; e < part.i[q + 1]; ++e)
