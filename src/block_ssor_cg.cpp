@@ -398,6 +398,14 @@ PetscErrorCode backwardSweep(const LocalRows &m, const PetscReal *inv_d, Rhs y, 
   PetscFunctionReturn(0);
 }
 
+// The end of a CG iteration left for the next product to do: dx += alpha p, p = keep rhat + beta p.
+template <int K>
+struct DeferredUpdate {
+  PetscReal alpha[K], keep[K], beta[K];
+  PetscReal *dx;
+  const PetscReal *rhat;
+};
+
 // Everything one solve needs, with the column count K fixed at compile time for the sweeps.
 template <int K>
 struct SsorCg {
@@ -407,10 +415,26 @@ struct SsorCg {
   SweepVector t, z; // the backward sweep's result, and the forward sweep's (also scratch)
 
   // q = C^-1 A C^-T p (the header's formula), and pq[c] = p_c . q_c on this rank
-  PetscErrorCode apply(const PetscReal *p, PetscReal *q, PetscReal *pq) {
+  // With `update`, the last iteration's dx += alpha p and the new direction p = keep rhat + beta p are
+  // made in the backward sweep's first pass, which reads p anyway: two of the twelve vector streams an
+  // iteration fewer, in the same arithmetic (results bit for bit).
+  PetscErrorCode apply(PetscReal *p, PetscReal *q, PetscReal *pq, const DeferredUpdate<K> *update) {
     PetscFunctionBeginUser;
-    PetscCall(backwardSweep<K>(
-        m, inv_d.data(), [&](PetscInt i, int c) { return sqrt_d[K * i + c] * p[K * i + c]; }, t));
+    if (update) {
+      const DeferredUpdate<K> &u = *update;
+      PetscCall(backwardSweep<K>(
+          m, inv_d.data(),
+          [&](PetscInt i, int c) {
+            const PetscInt e = K * i + c;
+            u.dx[e] += u.alpha[c] * p[e];
+            p[e] = u.keep[c] * u.rhat[e] + u.beta[c] * p[e];
+            return sqrt_d[e] * p[e];
+          },
+          t));
+    } else {
+      PetscCall(backwardSweep<K>(
+          m, inv_d.data(), [&](PetscInt i, int c) { return sqrt_d[K * i + c] * p[K * i + c]; }, t));
+    }
     const PetscReal *tt = t.a;
     PetscCall(forwardSweep<K>(
         m, inv_d.data(),
@@ -553,10 +577,18 @@ PetscErrorCode ssorCg(Mat A, const LocalRows &rows, Vec X, const std::vector<Vec
   }
   auto any_active = [&] { return std::any_of(active, active + K, [](bool v) { return v; }); };
 
+  DeferredUpdate<K> update{{}, {}, {}, dx.data(), rhat.data()};
+  bool deferred = false; // update holds the last iteration's end, not yet made
+  auto finishUpdate = [&] {
+    if (!deferred) return;
+    for (PetscInt e = 0; e < K * n; ++e) dx[e] += update.alpha[e % K] * p[e];
+    deferred = false;
+  };
   for (PetscInt it = 0; any_active() && it < max_it; ++it) {
     PetscCall(PetscLogEventBegin(events().ssor_apply, A, 0, 0, 0));
     PetscReal pq[K] = {};
-    PetscCall(s.apply(p.data(), q.data(), pq));
+    PetscCall(s.apply(p.data(), q.data(), pq, deferred ? &update : nullptr));
+    deferred = false;
     PetscCall(PetscLogEventEnd(events().ssor_apply, A, 0, 0, 0));
     PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, pq, K, MPIU_REAL, MPI_SUM, comm));
     PetscReal alpha[K] = {};
@@ -574,10 +606,16 @@ PetscErrorCode ssorCg(Mat A, const LocalRows &rows, Vec X, const std::vector<Vec
     for (PetscInt i = 0; i < n; ++i)
       for (int c = 0; c < K; ++c) {
         const PetscInt e = K * i + c;
-        dx[e] += alpha[c] * p[e];
         rhat[e] -= alpha[c] * q[e];
         next[c] += rhat[e] * rhat[e];
       }
+    // dx += alpha p: with the next product, or at the end
+    std::copy(alpha, alpha + K, update.alpha);
+    for (int c = 0; c < K; ++c) {
+      update.keep[c] = 0.0; // until the direction is known below: dx alone if the loop ends here
+      update.beta[c] = 1.0;
+    }
+    deferred = true;
     PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, next, K, MPIU_REAL, MPI_SUM, comm));
     // the true residuals are computed when every column still iterating has an estimate below its limit:
     // a pass serves all columns whether they iterate or not, so a column that could stop earlier goes on
@@ -615,9 +653,10 @@ PetscErrorCode ssorCg(Mat A, const LocalRows &rows, Vec X, const std::vector<Vec
       else
         beta[c] = 1.0;
     }
-    for (PetscInt i = 0; i < n; ++i)
-      for (int c = 0; c < K; ++c) p[K * i + c] = keep[c] * rhat[K * i + c] + beta[c] * p[K * i + c];
+    std::copy(keep, keep + K, update.keep); // p = keep rhat + beta p, with the next product
+    std::copy(beta, beta + K, update.beta);
   }
+  finishUpdate(); // the last iteration's dx (its p is not needed)
   result->converged = !result->breakdown && !any_active();
 
   // x = x0 + C^-T dx = x0 + (D' + U)^-1 D^1/2 dx
