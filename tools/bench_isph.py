@@ -414,6 +414,9 @@ def main():
     p.add_argument("--amg-size", default="200k")
     p.add_argument("--amg-sets", default=None, help="comma-separated indices into the option sets")
     p.add_argument("--steps", type=int, default=4)
+    p.add_argument("--warmup", type=int, default=1,
+                   help="runs of the first planned case before the plan, not recorded: the first run of a command "
+                        "read 0.1-0.3 s a step slower at 400k on 2 ranks (session 7)")
     p.add_argument("--binary", default=os.path.join(ROOT, "build", "granular_isph"))
     p.add_argument("--out", default=os.path.join(ROOT, "docs", "bench"))
     args = p.parse_args()
@@ -480,6 +483,10 @@ def main():
                 for n in ranks:
                     plan.append((args.amg_size, n, args.amg_case, label, extra, rep))
     rows = []
+    for w in range(args.warmup if plan else 0):
+        s, n, c, label, extra, _ = plan[0]
+        print(f"[warm-up {w + 1}/{args.warmup}] {s} {c} {n} rank(s) {label} (not recorded)", flush=True)
+        run_one(binaries.get(label, binary), env, s, n, args.steps, c, label, extra)
     for i, (s, n, c, label, extra, rep) in enumerate(plan):
         print(f"[{i + 1}/{len(plan)}] {s} {c} {n} rank(s) {label} rep {rep} ... ", end="", flush=True)
         load = float(open("/proc/loadavg").read().split()[0])
