@@ -215,9 +215,11 @@ private:
     // the row lengths first, so that the copy is exactly as large as L (its pages are the workspace's)
     for (PetscInt k = 0; k < n; ++k) {
       const PetscInt i = order[k];
+      const PetscInt *d = std::lower_bound(ja + ia[i], ja + ia[i + 1], i);
+      if (d < ja + ia[i + 1] && *d == i) diagonal[i] = a[d - ja];
       PetscInt count = 0;
       if (natural()) { // the natural order (one rank): L is each row's prefix j < i
-        count = static_cast<PetscInt>(std::lower_bound(ja + ia[i], ja + ia[i + 1], i) - (ja + ia[i]));
+        count = static_cast<PetscInt>(d - (ja + ia[i]));
       } else {
         for (PetscInt e = ia[i]; e < ia[i + 1]; ++e) count += pos[ja[e]] < k ? 1 : 0;
       }
@@ -240,8 +242,6 @@ private:
             vals[fill++] = a[e];
           }
       }
-      const PetscInt *d = std::lower_bound(ja + ia[i], ja + ia[i + 1], i);
-      if (d < ja + ia[i + 1] && *d == i) diagonal[i] = a[d - ja];
     }
     PetscCall(MatSeqAIJRestoreArrayRead(diagonal_block, &a));
     PetscCall(MatRestoreRowIJ(diagonal_block, 0, PETSC_FALSE, PETSC_FALSE, &rows, &ia, &ja, &done));
@@ -275,11 +275,12 @@ struct SweepVector {
   Vec v = nullptr;
 };
 
-// s_c -= sum over the ghost entries of interface row q in part: a_ij g(j, c), for the K columns
+// s_c += sign * sum over the ghost entries of interface row q in part: a_ij g(j, c), for the K columns
+// (sign -1 in the sweeps, +1 in the product with L)
 template <int K>
-void subtractGhosts(const OffRankPart &part, PetscInt q, const PetscScalar *g, PetscReal *s) {
+void addGhosts(const OffRankPart &part, PetscInt q, const PetscScalar *g, PetscReal sign, PetscReal *s) {
   for (PetscInt e = part.i[q]; e < part.i[q + 1]; ++e)
-    for (int c = 0; c < K; ++c) s[c] -= part.a[e] * g[K * part.j[e] + c];
+    for (int c = 0; c < K; ++c) s[c] += sign * part.a[e] * g[K * part.j[e] + c];
 }
 
 // y = (L + D + L^T) x + A_o x for an interleaved Vec x (d: each column's diagonal, interleaved): one pass
@@ -328,7 +329,7 @@ PetscErrorCode forwardSweep(const LocalRows &m, const PetscReal *inv_d, Rhs w, S
       const PetscReal v = la[e];
       for (int c = 0; c < K; ++c) s[c] -= v * z.a[K * j + c];
     }
-    if (g) subtractGhosts<K>(m.before, k - m.interface_begin, g, s);
+    if (g) addGhosts<K>(m.before, k - m.interface_begin, g, -1.0, s);
     for (int c = 0; c < K; ++c) z.a[K * i + c] = s[c] * inv_d[K * i + c];
     out(i, z.a + K * i);
   };
@@ -367,7 +368,7 @@ PetscErrorCode backwardSweep(const LocalRows &m, const PetscReal *inv_d, Rhs y, 
   auto row = [&](PetscInt k, PetscInt i, const PetscScalar *g) {
     PetscReal ti[K];
     for (int c = 0; c < K; ++c) ti[c] = t.a[K * i + c];
-    if (g) subtractGhosts<K>(m.after, k - m.interface_begin, g, ti);
+    if (g) addGhosts<K>(m.after, k - m.interface_begin, g, -1.0, ti);
     for (int c = 0; c < K; ++c) ti[c] = t.a[K * i + c] = ti[c] * inv_d[K * i + c];
     for (PetscInt e = li[k]; e < li[k + 1]; ++e) {
       const PetscInt j = lj[e];
@@ -473,11 +474,8 @@ struct SsorCg {
         const PetscReal v = la[e];
         for (int c = 0; c < K; ++c) s[c] += v * z.a[K * j + c];
       }
-      if (g && k >= m.interface_begin && k < m.interface_end) {
-        const PetscInt q = k - m.interface_begin;
-        for (PetscInt e = m.before.i[q]; e < m.before.i[q + 1]; ++e)
-          for (int c = 0; c < K; ++c) s[c] += m.before.a[e] * g[K * m.before.j[e] + c];
-      }
+      if (g && k >= m.interface_begin && k < m.interface_end)
+        addGhosts<K>(m.before, k - m.interface_begin, g, 1.0, s);
       for (int c = 0; c < K; ++c) sums[c] += s[c] * s[c];
     }
     if (m.ghost) PetscCall(VecRestoreArrayRead(m.ghost, &g));
@@ -609,12 +607,8 @@ PetscErrorCode ssorCg(Mat A, const LocalRows &rows, Vec X, const std::vector<Vec
         rhat[e] -= alpha[c] * q[e];
         next[c] += rhat[e] * rhat[e];
       }
-    // dx += alpha p: with the next product, or at the end
+    // dx += alpha p: with the next product, or at the end (finishUpdate)
     std::copy(alpha, alpha + K, update.alpha);
-    for (int c = 0; c < K; ++c) {
-      update.keep[c] = 0.0; // until the direction is known below: dx alone if the loop ends here
-      update.beta[c] = 1.0;
-    }
     deferred = true;
     PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, next, K, MPIU_REAL, MPI_SUM, comm));
     // the true residuals are computed when every column still iterating has an estimate below its limit:
@@ -639,8 +633,9 @@ PetscErrorCode ssorCg(Mat A, const LocalRows &rows, Vec X, const std::vector<Vec
         if (next[c] > 0) ratio[c] = result->residual[c] / std::sqrt(next[c]);
       }
     }
-    // p = rhat + beta p for the columns still iterating (the others keep p: beta 1 and no rhat)
-    PetscReal beta[K], keep[K];
+    // p = rhat + beta p for the columns still iterating (the others keep p: beta 1 and no rhat), made
+    // with the next product from update
+    PetscReal *beta = update.beta, *keep = update.keep;
     for (int c = 0; c < K; ++c) {
       beta[c] = 1.0;
       keep[c] = 0.0;
@@ -653,8 +648,6 @@ PetscErrorCode ssorCg(Mat A, const LocalRows &rows, Vec X, const std::vector<Vec
       else
         beta[c] = 1.0;
     }
-    std::copy(keep, keep + K, update.keep); // p = keep rhat + beta p, with the next product
-    std::copy(beta, beta + K, update.beta);
   }
   finishUpdate(); // the last iteration's dx (its p is not needed)
   result->converged = !result->breakdown && !any_active();

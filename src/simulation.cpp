@@ -733,14 +733,10 @@ PetscErrorCode Simulation::writeFieldsWithMeanWallForce() {
 
 PetscErrorCode Simulation::run() {
   PetscFunctionBeginUser;
+  if (!finished()) PetscCall(step());
   // the solvers' options, some of which PETSc reads only at the first preconditioner set-up
-  bool solver_options_checked = false;
-  while (!finished()) {
-    PetscCall(step());
-    if (!solver_options_checked) PetscCall(checkUnusedOptions(config_, SolverOptions::Checked));
-    solver_options_checked = true;
-  }
-  if (!solver_options_checked) PetscCall(checkUnusedOptions(config_, SolverOptions::Checked));
+  PetscCall(checkUnusedOptions(config_, SolverOptions::Checked));
+  while (!finished()) PetscCall(step());
   PetscCall(PetscPrintf(comm_,
                         "done: step %lld, t %.6g s; fields in %s/fields.xmf, checkpoint %s/checkpoint.h5\n",
                         static_cast<long long>(clock_.step), clock_.time, config_.output_dir.c_str(),
