@@ -36,9 +36,31 @@ void RowBuffer::endRow() {
   PetscInt *cols = dj.data() + begin;
   PetscScalar *vals = da.data() + begin;
   const std::size_t end = dj.size() - begin;
+  // descents before the last entry (the diagonal, which the assemblies add last), then with it
   std::size_t descents = 0;
-  for (std::size_t e = 1; e < end; ++e) descents += cols[e - 1] >= cols[e];
+  for (std::size_t e = 1; e + 1 < end; ++e) descents += cols[e - 1] >= cols[e];
+  const bool last_out_of_place = end > 1 && cols[end - 2] >= cols[end - 1];
   std::size_t out = end;
+  if (descents == 0 && last_out_of_place) {
+    // Sorted but for the last entry (every row without ghost columns): one binary search and one block
+    // move give the row the insertion sort below would (a column equal to the last one, a periodic
+    // image, takes its value in the order added).
+    const PetscInt c = cols[end - 1];
+    const PetscScalar v = vals[end - 1];
+    const auto at = static_cast<std::size_t>(std::upper_bound(cols, cols + end - 1, c) - cols);
+    if (at > 0 && cols[at - 1] == c) {
+      vals[at - 1] += v;
+      out = end - 1;
+    } else {
+      std::move_backward(cols + at, cols + end - 1, cols + end);
+      std::move_backward(vals + at, vals + end - 1, vals + end);
+      cols[at] = c;
+      vals[at] = v;
+    }
+    descents = 0;
+  } else {
+    descents += last_out_of_place;
+  }
   if (descents > 0 && descents <= kFewDescents) {
     // Nearly sorted (the neighbour list gives owned columns in ascending order; the diagonal, added
     // last, and ghost columns are out of place): a stable insertion sort costs the row length plus the
