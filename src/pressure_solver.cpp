@@ -234,16 +234,19 @@ void pressureGradient(const IsphContext &ctx, std::size_t i, const double *field
   bool wall = false;
   const double *x = ctx.store->real(ctx.f->position), *F = p.f.data(), *Li = ctx.L + 9 * i;
   const std::int64_t *kind = ctx.store->integer(ctx.f->kind);
+  // sum_j V dp_j L_i grad W_ij = V L_i sum_j dp_j F_ij x_ij: L_i is the same for every pair, so it is
+  // applied once to the sum (3 products a pair instead of 12)
+  double sum[3] = {0.0, 0.0, 0.0};
   for (auto e = p.begin(i); e < p.end(i); ++e) {
     const auto j = static_cast<std::size_t>(p.j[e]);
-    double xij[3], g[3];
+    double xij[3];
     for (int a = 0; a < 3; ++a) xij[a] = x[3 * i + a] - x[3 * j + a];
-    correctedKernelGradient(Li, F[e], xij, g);
     const bool fluid = kind[j] == kFluid;
     wall = wall || !fluid;
     const double dp = fluid ? field[j] - field[i] : -c.rho * dot3(c.gravity.data(), xij);
-    for (int a = 0; a < 3; ++a) grad[a] += ctx.volume * dp * g[a];
+    for (int a = 0; a < 3; ++a) sum[a] += dp * F[e] * xij[a];
   }
+  correctedKernelGradient(Li, ctx.volume, sum, grad);
   for (int a = c.dim; a < 3; ++a) grad[a] = 0.0;
   if (wall_neighbour) *wall_neighbour = wall;
 }
