@@ -8,6 +8,10 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 option(GRANULAR_ISPH_WERROR "Treat compiler warnings as errors" ON)
+# The pair loops (neighbour search, assembly, operators) are compute bound: compiled for the machine's
+# own vector units they run faster (docs/performance.md "Compiled for the machine"). Off for a binary
+# built on one machine and run on another (a cluster's login node and its compute nodes).
+option(GRANULAR_ISPH_NATIVE "Compile for the building machine's instruction set (-march=native)" ON)
 
 find_package(MPI REQUIRED COMPONENTS C CXX)
 find_package(PkgConfig REQUIRED)
@@ -34,6 +38,10 @@ target_include_directories(granular_isph_core SYSTEM PUBLIC ${PETSC_INCLUDE_DIRS
                                                             ${METIS_INCLUDE_DIR})
 target_link_libraries(granular_isph_core PUBLIC PkgConfig::PETSC PkgConfig::HDF5 ${METIS_LIBRARY} MPI::MPI_CXX)
 target_compile_options(granular_isph_core PRIVATE ${warning_flags})
+if(GRANULAR_ISPH_NATIVE)
+  # -ffp-contract=off: no fused multiply-adds, so the results are the same bits as the generic build's
+  target_compile_options(granular_isph_core PUBLIC -march=native -ffp-contract=off)
+endif()
 target_compile_definitions(granular_isph_core PUBLIC GRANULAR_ISPH_VERSION="${PROJECT_VERSION}")
 # The neighbour search's kernel loop vectorises only when sqrt need not set errno (its arguments are
 # squared distances, never negative): the same results, without a library call per pair.
