@@ -370,7 +370,10 @@ PetscErrorCode backwardSweep(const LocalRows &m, const PetscReal *inv_d, Rhs y, 
     for (int c = 0; c < K; ++c) ti[c] = t.a[K * i + c];
     if (g) addGhosts<K>(m.after, k - m.interface_begin, g, -1.0, ti);
     for (int c = 0; c < K; ++c) ti[c] = t.a[K * i + c] = ti[c] * inv_d[K * i + c];
-    for (PetscInt e = li[k]; e < li[k + 1]; ++e) {
+    // the row's entries from its last up, so that the whole sweep streams L strictly downwards: rows
+    // descending with entries ascending defeated the hardware prefetcher (60 % of the sweep's samples
+    // on the load of a_ij). Each t_j gets one update a row, so the order within a row changes no bit.
+    for (PetscInt e = li[k + 1] - 1; e >= li[k]; --e) {
       const PetscInt j = lj[e];
       const PetscReal v = la[e];
       for (int c = 0; c < K; ++c) t.a[K * j + c] -= v * ti[c];
