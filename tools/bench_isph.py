@@ -52,8 +52,9 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 LOOP_STAGES = ["Migrate", "Halo", "Neighbours", "State", "Motion", "Output"]
 EVENTS = ["KSPSolve", "PCSetUp", "PCApply", "MatMult", "MatAssemblyBegin", "MatAssemblyEnd"]
-# our own events (src/linear_system.cpp), absent from logs of older binaries: 0 then
-OWN_EVENTS = ["RowsToMatrix", "NearestPairMat"]
+# our own events (src/linear_system.cpp, src/logging.cpp, src/block_ssor_cg.cpp), absent from logs of
+# older binaries: 0 then. Per run, so that a change to one pass is read by that pass's own time.
+OWN_EVENTS = ["RowsToMatrix", "NearestPairMat", "PpeRows", "ViscRows", "BlockSsorApply"]
 # the block Jacobi-CG of the viscous components (src/block_cg.cpp): counted as solver time (KSPSolve_s
 # includes it), and its products (BlockMatMult, logged inside MatMult) are left out of t_matmult
 BLOCK_EVENTS = ["BlockJacobiCG", "BlockSsorCG", "BlockMatMult"]
@@ -198,7 +199,7 @@ def run_one(binary, env, size, ranks, steps, case, label, extra, keep=False):
 RUN_COLUMNS = ["part", "size", "case", "label", "ranks", "repeat", "ok", "error", "particles", "fluid", "wall",
                "steps", "step_s", "motion_s", "solver_s", "own_assembly_s", "PCSetUp_s", "KSPSolve_s", "PCApply_s",
                "MatMult_s", "MatMult_count", "MatAssemblyBegin_s", "MatAssemblyEnd_s", "RowsToMatrix_s", "NearestPairMat_s",
-               "BlockJacobiCG_s", "BlockSsorCG_s",
+               "PpeRows_s", "ViscRows_s", "BlockSsorApply_s", "BlockJacobiCG_s", "BlockSsorCG_s",
                "KSPSolve_count",
                "PCSetUp_count", "t_matmult_s", "matmult_flops", "ratio_step_over_matmult", "visc_its", "ppe_its",
                "its_per_step", "migrate_s", "halo_s", "neighbours_s", "state_s", "output_s", "setup_s",
