@@ -3,9 +3,45 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+#include <immintrin.h>
+#endif
 #include <limits>
 
 namespace granular_isph {
+
+namespace {
+// Appends the candidates inside the support (q_k < support2) other than particle i itself to hit_j,
+// hit_r2 from index hits, in their order; returns the new count. Both arrays need room for 8 entries
+// beyond hits + m: the vector version stores whole registers.
+std::size_t keepInside(std::size_t m, const int *candidate, const double *q, double support2, std::size_t i,
+                       std::size_t hits, int *hit_j, double *hit_r2) {
+  std::size_t k = 0;
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+  // eight candidates at a time, compressed in registers (a compress straight to memory is microcoded
+  // and slow on AMD Zen 4): the scalar loop below was a third of the search
+  const __m512d limit = _mm512_set1_pd(support2);
+  const __m256i self = _mm256_set1_epi32(static_cast<int>(i));
+  for (; k + 8 <= m; k += 8) {
+    const __m512d r2 = _mm512_loadu_pd(q + k);
+    const __m256i j = _mm256_loadu_si256(reinterpret_cast<const __m256i *>(candidate + k));
+    const __mmask8 keep = _mm512_cmp_pd_mask(r2, limit, _CMP_LT_OQ) & _mm256_cmpneq_epi32_mask(j, self);
+    _mm512_storeu_pd(hit_r2 + hits, _mm512_maskz_compress_pd(keep, r2));
+    _mm256_storeu_si256(reinterpret_cast<__m256i *>(hit_j + hits), _mm256_maskz_compress_epi32(keep, j));
+    hits += static_cast<std::size_t>(__builtin_popcount(keep));
+  }
+#endif
+  // every candidate is written, and kept (the count advanced) inside the support: no branch to
+  // mispredict on the candidates that are neighbours
+  for (; k < m; ++k) {
+    const int jj = candidate[k];
+    hit_j[hits] = jj;
+    hit_r2[hits] = q[k];
+    hits += (q[k] < support2) & (static_cast<std::size_t>(jj) != i);
+  }
+  return hits;
+}
+} // namespace
 
 void buildNeighborList(const ParticleStore &store, int position, const Kernel &kernel, NeighborList *list) {
   buildNeighborList(store, position, kernel, nullptr, list);
@@ -136,9 +172,9 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
             std::upper_bound(row_x + begin, row_x + start[row + x1 + 1], xi + chord) - row_x;
         const std::size_t m = static_cast<std::size_t>(end - begin);
         if (r2.size() < m) r2.resize(2 * m);
-        if (hit_j.size() < hits + m) {
-          hit_j.resize(2 * (hits + m));
-          hit_r2.resize(2 * (hits + m));
+        if (hit_j.size() < hits + m + 8) {
+          hit_j.resize(2 * (hits + m + 8));
+          hit_r2.resize(2 * (hits + m + 8));
         }
         const double *X = &xs[0][begin], *Y = &xs[1][begin], *Z = &xs[2][begin];
         double *q = r2.data();
@@ -146,15 +182,7 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
           const double ex = xi - X[k], ey = yi - Y[k], ez = zi - Z[k];
           q[k] = ex * ex + ey * ey + ez * ez; // ez = 0 in 2D: the sum is unchanged
         }
-        // every candidate is written, and kept (the count advanced) inside the support: no branch to
-        // mispredict on the 15 % of candidates that are neighbours
-        const int *candidate = &sorted[begin];
-        for (std::size_t k = 0; k < m; ++k) {
-          const int jj = candidate[k];
-          hit_j[hits] = jj;
-          hit_r2[hits] = q[k];
-          hits += (q[k] < support2) & (static_cast<std::size_t>(jj) != i);
-        }
+        hits = keepInside(m, &sorted[begin], q, support2, i, hits, hit_j.data(), hit_r2.data());
       }
     hit_w.resize(std::max(hit_w.size(), hits));
     hit_f.resize(std::max(hit_f.size(), hits));
