@@ -10,32 +10,40 @@ std::size_t propagateAnchors(const NeighborList &pairs, const std::int64_t *kind
                              std::size_t num_owned, double *anchored) {
   std::vector<std::size_t> queue;
   std::size_t added = 0;
-  // seeds: flagged particles and those touching a ghost anchored on its rank. (An owned anchored
-  // neighbour needs no test: the search below reaches every particle next to one.)
+  auto anchor = [&](std::size_t i) {
+    anchored[i] = 1.0;
+    ++added;
+    queue.push_back(i);
+  };
+  // breadth-first through the owned particles (owned pairs are listed both ways)
+  auto spread = [&] {
+    while (!queue.empty()) {
+      const std::size_t i = queue.back();
+      queue.pop_back();
+      for (auto e = pairs.begin(i); e < pairs.end(i); ++e) {
+        const auto j = static_cast<std::size_t>(pairs.j[e]);
+        if (j >= num_owned || kind[j] != kFluid || anchored[j] > 0.5) continue;
+        anchor(j);
+      }
+    }
+  };
+  // from the flagged particles first: in a connected flow that anchors nearly every particle, so the
+  // search for anchored ghosts below reads the pairs of the few left, not of all
+  for (std::size_t i = 0; i < num_owned; ++i)
+    if (kind[i] == kFluid && anchored[i] < 0.5 && surface[i] > 0.5) anchor(i);
+  spread();
+  // then from the particles touching a ghost anchored on its rank (the same closure as seeding both
+  // at once)
   for (std::size_t i = 0; i < num_owned; ++i) {
     if (kind[i] != kFluid || anchored[i] > 0.5) continue;
-    bool seed = surface[i] > 0.5;
+    bool seed = false;
     for (auto e = pairs.begin(i); !seed && e < pairs.end(i); ++e) {
       const auto j = static_cast<std::size_t>(pairs.j[e]);
       seed = j >= num_owned && kind[j] == kFluid && anchored[j] > 0.5;
     }
-    if (!seed) continue;
-    anchored[i] = 1.0;
-    ++added;
-    queue.push_back(i);
+    if (seed) anchor(i);
   }
-  // breadth-first through the owned particles (owned pairs are listed both ways)
-  while (!queue.empty()) {
-    const std::size_t i = queue.back();
-    queue.pop_back();
-    for (auto e = pairs.begin(i); e < pairs.end(i); ++e) {
-      const auto j = static_cast<std::size_t>(pairs.j[e]);
-      if (j >= num_owned || kind[j] != kFluid || anchored[j] > 0.5) continue;
-      anchored[j] = 1.0;
-      ++added;
-      queue.push_back(j);
-    }
-  }
+  spread();
   return added;
 }
 

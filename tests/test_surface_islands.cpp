@@ -1,0 +1,61 @@
+// The anchor search of the PPE's well-posedness (surface_islands.hpp): a group of fluid particles is
+// anchored through a flagged particle of its own or a ghost anchored on its rank, and only then; the
+// rest are flagged.
+#include "granular_isph/particles.hpp"
+#include "granular_isph/surface_islands.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <utility>
+#include <vector>
+
+using namespace granular_isph;
+
+namespace {
+// Owned particles 0..num_owned-1 and ghosts after them; `edges` are pairs between owned particles
+// (listed both ways) or from an owned particle to a ghost (listed from the owned one only).
+NeighborList listOf(std::size_t num_owned, const std::vector<std::pair<int, int>> &edges) {
+  std::vector<std::vector<int>> rows(num_owned);
+  for (auto [a, b] : edges) {
+    rows[static_cast<std::size_t>(a)].push_back(b);
+    if (static_cast<std::size_t>(b) < num_owned) rows[static_cast<std::size_t>(b)].push_back(a);
+  }
+  NeighborList list;
+  list.offsets.assign(1, 0);
+  for (const auto &r : rows) {
+    list.j.insert(list.j.end(), r.begin(), r.end());
+    list.offsets.push_back(static_cast<std::int64_t>(list.j.size()));
+  }
+  return list;
+}
+} // namespace
+
+TEST(SurfaceIslands, AnchorsThroughFlaggedParticlesAndAnchoredGhostsOnly) {
+  // owned: A = 0-1-2 (1 flagged), B = 3-4 (4 next to the anchored ghost 8), C = 5-6 (6 next to the
+  // unanchored ghost 9), D = 7 (next to the wall particle 10 only); ghosts 8, 9 fluid, 10 wall
+  const std::size_t num_owned = 8;
+  const NeighborList pairs = listOf(num_owned, {{0, 1}, {1, 2}, {3, 4}, {4, 8}, {5, 6}, {6, 9}, {7, 10}});
+  const std::vector<std::int64_t> kind = {kFluid, kFluid, kFluid, kFluid, kFluid, kFluid,
+                                          kFluid, kFluid, kFluid, kFluid, kWall};
+  std::vector<double> surface(11, 0.0), anchored(11, 0.0);
+  surface[1] = 1.0;
+  anchored[8] = 1.0; // as the last exchange of marks left it
+  EXPECT_EQ(propagateAnchors(pairs, kind.data(), surface.data(), num_owned, anchored.data()), 5u);
+  const std::vector<double> expected = {1, 1, 1, 1, 1, 0, 0, 0};
+  for (std::size_t i = 0; i < num_owned; ++i) EXPECT_EQ(anchored[i], expected[i]) << "particle " << i;
+  // a second round finds nothing new; the unanchored groups are flagged
+  EXPECT_EQ(propagateAnchors(pairs, kind.data(), surface.data(), num_owned, anchored.data()), 0u);
+  EXPECT_EQ(flagUnanchored(kind.data(), num_owned, anchored.data(), surface.data()), 3u);
+  EXPECT_EQ(surface[5], 1.0);
+  EXPECT_EQ(surface[6], 1.0);
+  EXPECT_EQ(surface[7], 1.0);
+  EXPECT_EQ(surface[0], 0.0);
+  // once the ghost 9 is anchored (a later round), C follows
+  anchored[9] = 1.0;
+  std::fill(surface.begin(), surface.end(), 0.0);
+  surface[1] = 1.0;
+  EXPECT_EQ(propagateAnchors(pairs, kind.data(), surface.data(), num_owned, anchored.data()), 2u);
+  EXPECT_EQ(anchored[5], 1.0);
+  EXPECT_EQ(anchored[7], 0.0);
+}
