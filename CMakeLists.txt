@@ -8,10 +8,12 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 option(GRANULAR_ISPH_WERROR "Treat compiler warnings as errors" ON)
-# The pair loops (neighbour search, assembly, operators) are compute bound: compiled for the machine's
-# own vector units they run faster (docs/performance.md "Compiled for the machine"). Off for a binary
-# built on one machine and run on another (a cluster's login node and its compute nodes).
-option(GRANULAR_ISPH_NATIVE "Compile for the building machine's instruction set (-march=native)" ON)
+# Off by default: Debian 12's GCC 12.2 miscompiles some constant vectors at 512 bits (-mavx512f, as
+# -march=native gives on an AVX-512 machine: a {1,1,1,1,1,0,0,0} of doubles came out all ones;
+# docs/performance.md "AVX-512 at run time"). The neighbour search's AVX-512 loop is chosen at run time
+# in the generic build. On, the build is for the building machine with vectors of at most 256 bits.
+option(GRANULAR_ISPH_NATIVE "Compile for the building machine's instruction set (-march=native, 256-bit vectors)"
+       OFF)
 
 find_package(MPI REQUIRED COMPONENTS C CXX)
 find_package(PkgConfig REQUIRED)
@@ -40,12 +42,15 @@ target_link_libraries(granular_isph_core PUBLIC PkgConfig::PETSC PkgConfig::HDF5
 target_compile_options(granular_isph_core PRIVATE ${warning_flags})
 if(GRANULAR_ISPH_NATIVE)
   # -ffp-contract=off: no fused multiply-adds, so the results are the same bits as the generic build's
-  target_compile_options(granular_isph_core PUBLIC -march=native -ffp-contract=off)
+  target_compile_options(granular_isph_core PUBLIC -march=native -mprefer-vector-width=256 -ffp-contract=off)
 endif()
 target_compile_definitions(granular_isph_core PUBLIC GRANULAR_ISPH_VERSION="${PROJECT_VERSION}")
 # The neighbour search's kernel loop vectorises only when sqrt need not set errno (its arguments are
 # squared distances, never negative): the same results, without a library call per pair.
-set_source_files_properties(${CMAKE_SOURCE_DIR}/src/neighbors.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
+# The same for the Wendland loop in kernel.cpp. Both have AVX2 clones chosen at run time; no fused
+# multiply-adds there either, so every clone gives the same bits.
+set_source_files_properties(${CMAKE_SOURCE_DIR}/src/neighbors.cpp ${CMAKE_SOURCE_DIR}/src/kernel.cpp
+                            PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-ffp-contract=off")
 
 add_executable(granular_isph src/main.cpp)
 target_link_libraries(granular_isph PRIVATE granular_isph_core)

@@ -1,45 +1,25 @@
 #include "granular_isph/neighbors.hpp"
 
+#include "granular_isph/neighbor_keep.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-#include <immintrin.h>
-#endif
 #include <limits>
 
 namespace granular_isph {
 
 namespace {
-// Appends the candidates inside the support (q_k < support2) other than particle i itself to hit_j,
-// hit_r2 from index hits, in their order; returns the new count. Both arrays need room for 8 entries
-// beyond hits + m: the vector version stores whole registers.
-std::size_t keepInside(std::size_t m, const int *candidate, const double *q, double support2, std::size_t i,
-                       std::size_t hits, int *hit_j, double *hit_r2) {
-  std::size_t k = 0;
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-  // eight candidates at a time, compressed in registers (a compress straight to memory is microcoded
-  // and slow on AMD Zen 4): the scalar loop below was a third of the search
-  const __m512d limit = _mm512_set1_pd(support2);
-  const __m256i self = _mm256_set1_epi32(static_cast<int>(i));
-  for (; k + 8 <= m; k += 8) {
-    const __m512d r2 = _mm512_loadu_pd(q + k);
-    const __m256i j = _mm256_loadu_si256(reinterpret_cast<const __m256i *>(candidate + k));
-    const __mmask8 keep = _mm512_cmp_pd_mask(r2, limit, _CMP_LT_OQ) & _mm256_cmpneq_epi32_mask(j, self);
-    _mm512_storeu_pd(hit_r2 + hits, _mm512_maskz_compress_pd(keep, r2));
-    _mm256_storeu_si256(reinterpret_cast<__m256i *>(hit_j + hits), _mm256_maskz_compress_epi32(keep, j));
-    hits += static_cast<std::size_t>(__builtin_popcount(keep));
+// q[k] = |x_i - x_k|^2 over a contiguous run of candidates (ez = 0 in 2D: the sum is unchanged); compiled
+// also for AVX2 (no FMA: the same bits) and chosen at run time, as the Wendland loop in kernel.cpp
+__attribute__((target_clones("avx2", "default"))) void squaredDistances(std::size_t m, const double *X,
+                                                                        const double *Y, const double *Z,
+                                                                        double xi, double yi, double zi,
+                                                                        double *q) {
+  for (std::size_t k = 0; k < m; ++k) {
+    const double ex = xi - X[k], ey = yi - Y[k], ez = zi - Z[k];
+    q[k] = ex * ex + ey * ey + ez * ez;
   }
-#endif
-  // every candidate is written, and kept (the count advanced) inside the support: no branch to
-  // mispredict on the candidates that are neighbours
-  for (; k < m; ++k) {
-    const int jj = candidate[k];
-    hit_j[hits] = jj;
-    hit_r2[hits] = q[k];
-    hits += (q[k] < support2) & (static_cast<std::size_t>(jj) != i);
-  }
-  return hits;
 }
 } // namespace
 
@@ -150,6 +130,7 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
   // beyond the support is skipped, and the others are cut by binary search to |x - x_i| < sqrt(s^2 - d^2):
   // 0.46 of the candidates of the whole rows in 3D with cells of edge s (docs/theory.md 4), the same pairs.
   list->j.reserve(nowned * (d == 2 ? 30 : 110));
+  static const bool vectorised = keepInsideAvx512Available();
   for (std::size_t i = 0; i < nowned; ++i) {
     const std::int64_t ci = cell[i];
     const int cx = static_cast<int>(ci % n[0]), cy = static_cast<int>((ci / n[0]) % n[1]),
@@ -178,11 +159,10 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
         }
         const double *X = &xs[0][begin], *Y = &xs[1][begin], *Z = &xs[2][begin];
         double *q = r2.data();
-        for (std::size_t k = 0; k < m; ++k) {
-          const double ex = xi - X[k], ey = yi - Y[k], ez = zi - Z[k];
-          q[k] = ex * ex + ey * ey + ez * ez; // ez = 0 in 2D: the sum is unchanged
-        }
-        hits = keepInside(m, &sorted[begin], q, support2, i, hits, hit_j.data(), hit_r2.data());
+        squaredDistances(m, X, Y, Z, xi, yi, zi, q);
+        hits = vectorised
+                   ? keepInsideAvx512(m, &sorted[begin], q, support2, i, hits, hit_j.data(), hit_r2.data())
+                   : keepInsideScalar(m, &sorted[begin], q, support2, i, hits, hit_j.data(), hit_r2.data());
       }
     hit_w.resize(std::max(hit_w.size(), hits));
     hit_f.resize(std::max(hit_f.size(), hits));

@@ -4,6 +4,7 @@
 // gives the same sorted, merged row whichever of its two sorts it takes.
 #include "granular_isph/cell_grid.hpp"
 #include "granular_isph/linear_system.hpp"
+#include "granular_isph/neighbor_keep.hpp"
 #include "granular_isph/neighbors.hpp"
 
 #include <gtest/gtest.h>
@@ -101,5 +102,34 @@ TEST(RowBuffer, NearlySortedAndShuffledRowsCloseToTheSameSortedMergedRow) {
   for (std::size_t e = 0; e < shuffled.size(); ++e) {
     EXPECT_EQ(shuffled[e].first, static_cast<PetscInt>(e));
     EXPECT_DOUBLE_EQ(shuffled[e].second, (e == 50 ? 2.0 : 1.0) * (static_cast<double>(e) + 0.5));
+  }
+}
+
+TEST(NeighborList, KeepLoopAvx512SameAsScalar) {
+  if (!keepInsideAvx512Available()) GTEST_SKIP() << "no AVX-512 F + VL on this CPU";
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> r2(0.0, 2.0);
+  for (std::size_t m : {0, 1, 7, 8, 9, 16, 23, 64, 101}) {
+    std::vector<int> candidate(m);
+    std::vector<double> q(m);
+    std::iota(candidate.begin(), candidate.end(), 40);
+    for (double &v : q) v = r2(rng);
+    if (m > 3) q[3] = 1.0; // exactly at the support: out
+    const std::size_t self = m > 5 ? 45 : 0, before = 3;
+    std::vector<int> j_s(before + m + 8, -1), j_v(before + m + 8, -1);
+    std::vector<double> r_s(before + m + 8, -1.0), r_v(before + m + 8, -1.0);
+    const std::size_t n_s =
+        keepInsideScalar(m, candidate.data(), q.data(), 1.0, self, before, j_s.data(), r_s.data());
+    const std::size_t n_v =
+        keepInsideAvx512(m, candidate.data(), q.data(), 1.0, self, before, j_v.data(), r_v.data());
+    ASSERT_EQ(n_s, n_v) << "m = " << m;
+    std::size_t expected = before;
+    for (std::size_t k = 0; k < m; ++k)
+      expected += q[k] < 1.0 && static_cast<std::size_t>(candidate[k]) != self;
+    EXPECT_EQ(n_s, expected);
+    for (std::size_t k = 0; k < n_s; ++k) {
+      EXPECT_EQ(j_s[k], j_v[k]) << "m = " << m << ", entry " << k;
+      EXPECT_EQ(r_s[k], r_v[k]) << "m = " << m << ", entry " << k;
+    }
   }
 }

@@ -74,14 +74,13 @@ public:
       for (std::size_t k = 0; k < n; ++k) valueAndGradientFactor(std::sqrt(r2[k]), &w[k], &f[k]);
       return;
     }
-    const double alpha = alpha_, h_eff = h_eff_, inv_h2 = inv_h2_;
-    for (std::size_t k = 0; k < n; ++k) {
-      const double q = std::sqrt(r2[k]) / h_eff;
-      const double t = 1.0 - 0.5 * q;
-      w[k] = alpha * t * t * t * t * (2.0 * q + 1.0);
-      f[k] = -5.0 * alpha * t * t * t * inv_h2;
-    }
+    wendlandC2ValuesAndGradientFactors(n, r2, alpha_, h_eff_, inv_h2_, w, f);
   }
+
+  // valuesAndGradientFactors' Wendland C2 loop, for every kernel of that type (kernel.cpp: compiled
+  // also for AVX2 and chosen at run time)
+  static void wendlandC2ValuesAndGradientFactors(std::size_t n, const double *r2, double alpha, double h_eff,
+                                                 double inv_h2, double *w, double *f);
 
 private:
   KernelType type_;
