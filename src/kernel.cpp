@@ -1,4 +1,5 @@
 #include "granular_isph/kernel.hpp"
+#include "granular_isph/simd_clones.hpp"
 
 #include <cmath>
 
@@ -18,9 +19,9 @@ Kernel::Kernel(KernelType type, int dim, double h, double support_over_h)
 // In a loop of its own so that it vectorises: with AVX2 (4 lanes; no FMA, so the same bits as the
 // generic 2-lane loop) where the CPU has it. A clone for AVX-512 is left out: GCC 12 miscompiles some
 // 512-bit code (docs/performance.md "AVX-512 at run time"), and on AMD Zen 4 its lanes are AVX2's twice.
-__attribute__((target_clones("avx2", "default"))) void
-Kernel::wendlandC2ValuesAndGradientFactors(std::size_t n, const double *r2, double alpha, double h_eff,
-                                           double inv_h2, double *w, double *f) {
+GISPH_AVX2_CLONES void Kernel::wendlandC2ValuesAndGradientFactors(std::size_t n, const double *r2,
+                                                                  double alpha, double h_eff, double inv_h2,
+                                                                  double *w, double *f) {
   for (std::size_t k = 0; k < n; ++k) {
     const double q = std::sqrt(r2[k]) / h_eff;
     const double t = 1.0 - 0.5 * q;

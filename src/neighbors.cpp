@@ -1,6 +1,7 @@
 #include "granular_isph/neighbors.hpp"
 
 #include "granular_isph/neighbor_keep.hpp"
+#include "granular_isph/simd_clones.hpp"
 
 #include <algorithm>
 #include <array>
@@ -12,10 +13,8 @@ namespace granular_isph {
 namespace {
 // q[k] = |x_i - x_k|^2 over a contiguous run of candidates (ez = 0 in 2D: the sum is unchanged); compiled
 // also for AVX2 (no FMA: the same bits) and chosen at run time, as the Wendland loop in kernel.cpp
-__attribute__((target_clones("avx2", "default"))) void squaredDistances(std::size_t m, const double *X,
-                                                                        const double *Y, const double *Z,
-                                                                        double xi, double yi, double zi,
-                                                                        double *q) {
+GISPH_AVX2_CLONES void squaredDistances(std::size_t m, const double *X, const double *Y, const double *Z,
+                                        double xi, double yi, double zi, double *q) {
   for (std::size_t k = 0; k < m; ++k) {
     const double ex = xi - X[k], ey = yi - Y[k], ez = zi - Z[k];
     q[k] = ex * ex + ey * ey + ez * ez;
