@@ -77,12 +77,11 @@ public:
     wendlandC2ValuesAndGradientFactors(n, r2, alpha_, h_eff_, inv_h2_, w, f);
   }
 
-  // valuesAndGradientFactors' Wendland C2 loop, for every kernel of that type (kernel.cpp: compiled
-  // also for AVX2 and chosen at run time)
+private:
+  // valuesAndGradientFactors' Wendland C2 loop (kernel.cpp: compiled also for AVX2 and chosen at run time)
   static void wendlandC2ValuesAndGradientFactors(std::size_t n, const double *r2, double alpha, double h_eff,
                                                  double inv_h2, double *w, double *f);
 
-private:
   KernelType type_;
   int dim_;
   double h_, support_;
