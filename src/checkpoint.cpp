@@ -3,6 +3,8 @@
 #include "granular_isph/errors.hpp"
 #include "granular_isph/hdf5_io.hpp"
 
+#include <algorithm>
+
 namespace granular_isph {
 
 PetscErrorCode writeCheckpoint(MPI_Comm comm, const std::string &path, const Config &config,
@@ -113,6 +115,10 @@ PetscErrorCode readCheckpoint(MPI_Comm comm, const std::string &path, const Conf
     if (!(f.flags & kMigrate)) continue;
     std::int64_t rows;
     int c;
+    if ((f.flags & kRestartOptional) && H5Lexists(particles, f.name.c_str(), H5P_DEFAULT) <= 0) {
+      std::fill(f.data.begin(), f.data.end(), 0.0);
+      continue;
+    }
     GISPH_INPUT_CHECK(datasetShape(particles, f.name, &rows, &c) && rows == total && c == f.ncomp,
                       "-restart %s: field %s missing or of the wrong shape", path.c_str(), f.name.c_str());
     PetscCall(readRows(file, particles, f.name, H5T_NATIVE_DOUBLE, f.data.data(), count, f.ncomp, offset));

@@ -47,6 +47,11 @@ Simulation::Simulation(MPI_Comm comm, Config config)
   wall_kernel_sum_ = latticeWallKernelSum(kernel_, config_.dx);
   rheology_ = makeRheologyModel(config_);
   anchor_ = store_.addReal("ppe_anchor", 1, kHalo);
+  // checkpointed, so that a restart continues with the same guesses (bit for bit); a checkpoint
+  // without it restarts from the guess v^n
+  if (config_.motion == Motion::Isph && config_.viscosity_scheme == ViscosityScheme::Implicit &&
+      config_.visc_guess == ViscGuess::LastIncrement)
+    visc_rate_ = store_.addReal("viscous_rate", 3, kMigrate | kRestartOptional);
   if (config_.output_wall_force) {
     // the output field is the mean force since the previous output (the impulse over the interval
     // divided by its length), so a momentum balance between outputs is exact in time; migrated and

@@ -35,11 +35,16 @@ PetscErrorCode Simulation::viscousPredict(IsphContext *ctx, double dt, PetscInt 
   const double *v = store_.real(fields_.velocity);
   for (std::size_t i : ctx->fluid)
     for (int d = 0; d < 3; ++d) vs[3 * i + d] = v[3 * i + d];
+  // the guess v^n + dt a, a = (v* - v^n) / dt of the particle's last step: the part of the increment
+  // that persists from step to step (gravity against the pressure gradient, the viscous term of a
+  // steady shear) is then guessed, not solved for. velocity_star stays v^n: the wall terms lag it.
+  ctx->viscous_rate = visc_rate_ >= 0 ? store_.real(visc_rate_) : nullptr;
   picard_report_ = PicardReport{};
   if (!rheology_->needsShearRate()) {
     double *nu = store_.real(fields_.viscosity);
     for (std::size_t i : ctx->fluid) nu[i] = config_.nu; // for the output only
     PetscCall(visc_.predict(*ctx, dt, nlocal, false, -1.0, &visc_report_));
+    PetscCall(recordViscousRate(*ctx, dt));
     PetscCall(recordWallForces(*ctx, dt));
     PetscFunctionReturn(0);
   }
@@ -66,7 +71,18 @@ PetscErrorCode Simulation::viscousPredict(IsphContext *ctx, double dt, PetscInt 
     picard_report_.iterations = static_cast<int>(k + 1);
   }
   visc_report_ = total;
+  PetscCall(recordViscousRate(*ctx, dt));
   PetscCall(recordWallForces(*ctx, dt));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::recordViscousRate(const IsphContext &ctx, double dt) {
+  PetscFunctionBeginUser;
+  if (visc_rate_ < 0) PetscFunctionReturn(0);
+  double *rate = store_.real(visc_rate_);
+  const double *vs = store_.real(fields_.velocity_star), *v = store_.real(fields_.velocity);
+  for (std::size_t i : ctx.fluid)
+    for (int d = 0; d < 3; ++d) rate[3 * i + d] = (vs[3 * i + d] - v[3 * i + d]) / dt;
   PetscFunctionReturn(0);
 }
 

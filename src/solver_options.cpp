@@ -12,6 +12,7 @@ const char *const slip_names[] = {"no_slip", "free_slip", nullptr};
 const char *const surface_names[] = {"density", "div_r", "none", nullptr};
 const char *const laplacian_names[] = {"consistent", "morris", nullptr};
 const char *const block_pc_names[] = {"ssor", "jacobi", nullptr};
+const char *const visc_guess_names[] = {"last_increment", "velocity", nullptr};
 const char *const pc_matrix_names[] = {"full", "nearest", nullptr};
 
 // -<system>_pc_matrix and its threshold: what the preconditioner of that system is built from.
@@ -127,6 +128,13 @@ PetscErrorCode solverOptionsFromOptions(MPI_Comm comm, Config *c) {
       &c->visc_jacobi_margin));
   GISPH_INPUT_CHECK(c->visc_jacobi_margin >= 0 && c->visc_jacobi_margin <= 1,
                     "-visc_jacobi_margin %g: must be in [0, 1]", c->visc_jacobi_margin);
+  int guess = static_cast<int>(c->visc_guess);
+  PetscCall(
+      readChoice(ctx, "-visc_guess",
+                 "initial guess of the viscous solve: last_increment (v^n plus the particle's predictor "
+                 "increment v* - v^n of its last step, scaled by the dt ratio) or velocity (v^n)",
+                 visc_guess_names, &guess));
+  c->visc_guess = static_cast<ViscGuess>(guess);
   int block_pc = c->visc_block_ssor ? 0 : 1;
   PetscCall(
       readChoice(ctx, "-visc_block_pc",

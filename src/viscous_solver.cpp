@@ -55,6 +55,14 @@ PetscErrorCode judgeGuess(LinearSolver &solver, PetscReal residual, PetscReal rh
   report->guess_accepted = report->initial_residual <= skip_below || residual <= floor;
   PetscFunctionReturn(0);
 }
+
+// Component d of fluid row k's warm start: the last Picard iterate (same_pattern), else v^n (held in
+// velocity_star) plus dt times the particle's last viscous rate where the context has one.
+double initialGuess(const IsphContext &ctx, const double *vs, double dt, bool same_pattern, PetscInt k,
+                    int d) {
+  const std::size_t i = ctx.fluid[static_cast<std::size_t>(k)];
+  return same_pattern || !ctx.viscous_rate ? vs[3 * i + d] : vs[3 * i + d] + dt * ctx.viscous_rate[3 * i + d];
+}
 } // namespace
 
 void ViscousSolver::wallForces(const IsphContext &ctx, double *force) const {
@@ -263,7 +271,7 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
     PetscCall(VecGetArray(s_d[d], &ss));
     for (PetscInt k = 0; k < nlocal; ++k) {
       bb[k] = rhs[3 * k + d];
-      xx[k] = vs[3 * ctx.fluid[k] + d]; // warm start: v^n, or the last Picard iterate
+      xx[k] = initialGuess(ctx, vs, dt, same_pattern, k, d);
       ss[k] = shift[dim * k + d];
     }
     PetscCall(VecRestoreArray(b[d], &bb));
@@ -393,7 +401,7 @@ PetscErrorCode ViscousSolver::predictCoupled(const IsphContext &ctx, double dt, 
   for (PetscInt k = 0; k < nlocal; ++k)
     for (int d = 0; d < dim; ++d) {
       bb[dim * k + d] = rhs[dim * k + d];
-      xx[dim * k + d] = vs[3 * ctx.fluid[k] + d]; // warm start: v^n, or the last Picard iterate
+      xx[dim * k + d] = initialGuess(ctx, vs, dt, same_pattern, k, d);
     }
   PetscCall(VecRestoreArray(b, &bb));
   PetscCall(VecRestoreArray(x, &xx));

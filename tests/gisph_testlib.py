@@ -35,6 +35,13 @@ def steps(output_dir):
         return sorted(f["steps"].keys())
 
 
+def steps_csv(output_dir):
+    """The rows of OUTPUT_DIR/steps.csv as dicts of strings (docs/output.md)."""
+    import csv
+    with open(os.path.join(output_dir, "steps.csv")) as f:
+        return list(csv.DictReader(f))
+
+
 def read_step(output_dir, step=None):
     """All datasets and attributes of one step (default: the last), rows sorted by particle id."""
     with h5py.File(os.path.join(output_dir, "fields.h5"), "r") as f:

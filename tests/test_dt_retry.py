@@ -1,7 +1,7 @@
 """A step whose linear solve fails is redone from its start with half the dt (-dt_retries).
 
 The failure is provoked deterministically: the 2D Poiseuille case (nu dt/dx^2 = 4) with the viscous
-solve capped at -visc_ksp_max_it 12. At dt = 1e-3 s the block Jacobi-CG needs 13-24 iterations a
+solve capped at -visc_ksp_max_it 12 and started from v^n (-visc_guess velocity). At dt = 1e-3 s the block Jacobi-CG needs 13-24 iterations a
 component, at dt/2 and dt/4 fewer, so steps fail at dt and pass at a retried dt. Asserted:
  - the run completes (exit 0); steps.csv's `retries` column is > 0 on some steps and each step's dt is
    the normal dt halved `retries` times (the next step returns to the normal dt);
@@ -23,7 +23,8 @@ import poiseuille_check as pc
 
 CASE = os.path.join(lib.INPUT_DIR, "poiseuille_2d_newtonian.opts")
 DT = 1e-3  # the case file's -dt
-CAP = ["-visc_ksp_max_it", "12"]
+# from v^n: the default guess (the last step's increment) needs fewer than 12 iterations at every step
+CAP = ["-visc_ksp_max_it", "12", "-visc_guess", "velocity"]
 
 
 def read_steps_csv(output_dir):

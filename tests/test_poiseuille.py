@@ -59,6 +59,18 @@ def main():
     diff = np.max(np.abs(a["velocity"] - b["velocity"])) / UMAX
     limit = 100 * RTOL  # to solver tolerance: the difference scales with rtol (9.5e-10 at 1e-10, 1.6e-8 at 1e-8)
     results.append((f"2 ranks equal 1 rank: max velocity difference {diff:.1e} u_max <= {limit:.0e}", diff <= limit))
+    # the viscous solve's guess v^n + dt (v* - v^n)/dt of the last step (-visc_guess last_increment, the
+    # default) against v^n: the same flow to solver tolerance, and near the steady state fewer iterations
+    # (measured: 7.7 a step against 12 over the last 50 steps, 4 against 12 over the last 5)
+    out = lib.scratch("poiseuille_guess_velocity")
+    lib.run(["-options_file", CASE, "-output_dir", out, "-visc_guess", "velocity"], ranks=2)
+    c = lib.read_step(out)
+    diff = np.max(np.abs(c["velocity"] - b["velocity"])) / UMAX
+    results.append((f"-visc_guess velocity: same flow, max velocity difference {diff:.1e} u_max <= {limit:.0e}",
+                    diff <= limit))
+    late = [sum(int(r["visc_its"]) for r in lib.steps_csv(d)[-50:]) / 50 for d in (outs[2], out)]
+    results.append((f"steady state: {late[0]:.1f} viscous iterations a step with the last increment's guess, "
+                    f"{late[1]:.1f} with v^n (<= 3/4)", late[0] <= 0.75 * late[1]))
     # start-up transient at the tabulated times
     dt = TAU1 / 100
     out = lib.scratch("poiseuille_transient")

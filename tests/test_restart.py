@@ -95,6 +95,19 @@ def main():
                         "(dx, g dt, rho g H, probe force)",
                         a["attrs"]["step"] == b["attrs"]["step"] and np.array_equal(a["id"], b["id"])
                         and all(v <= 1e-6 for v in dev.values()) and len(probe[1]) == 10))
+    # a checkpoint without the viscous guess's field (written with -visc_guess velocity, as by a version
+    # before it) restarts with the default guess: from v^n at the first step, so to solver tolerance
+    older = lib.scratch("isph_without_guess_field")
+    lib.run(tank + no_reuse + ["-t_end", "0.05", "-output_dir", older, "-visc_guess", "velocity"], ranks=2)
+    proc = lib.run(tank + no_reuse + ["-t_end", "0.1", "-output_dir", older, "-restart",
+                                      os.path.join(older, "checkpoint.h5")], ranks=2, check=False)
+    straight = lib.scratch("isph_straight_guess")
+    lib.run(tank + no_reuse + ["-t_end", "0.1", "-output_dir", straight], ranks=2)
+    a, b = lib.read_step(straight), lib.read_step(older)
+    dev = np.abs(a["velocity"] - b["velocity"]).max() / (9.81 * 0.01)
+    results.append((f"restart from a checkpoint without viscous_rate: exit {proc.returncode}, step "
+                    f"{b['attrs']['step']}, velocity within {dev:.1e} g dt <= 1e-6 of the straight run",
+                    proc.returncode == 0 and b["attrs"]["step"] == 10 and dev <= 1e-6))
     return lib.report(results)
 
 

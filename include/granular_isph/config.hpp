@@ -26,6 +26,9 @@ enum class PpeLaplacian { Consistent, Morris };
 // Matrix BoomerAMG (or any PC) is built from: the system matrix itself, or its nearest-pair surrogate
 // (linear_system.hpp, nearestPairMatrix).
 enum class PcMatrix { Full, Nearest };
+// Initial guess of the viscous solve: v^n + dt times the predictor's acceleration (v* - v^n) / dt of the
+// particle's last step, or v^n.
+enum class ViscGuess { LastIncrement, Velocity };
 enum class Rheology { Newtonian, Bingham, MohrCoulombBingham, MuI };
 // How the yield term tau_y / gdot of bingham and mc_bingham is kept finite as gdot -> 0.
 enum class YieldRegularisation { Papanastasiou, Cap };
@@ -128,6 +131,7 @@ struct Config {
   // invertible; docs/theory.md 3)
   double correction_min_conditioning = 0.0;
   PcMatrix visc_pc_matrix = PcMatrix::Nearest;
+  ViscGuess visc_guess = ViscGuess::LastIncrement;
   PcMatrix ppe_pc_matrix = PcMatrix::Nearest;
   double visc_pc_matrix_threshold = 0.4;
   double ppe_pc_matrix_threshold = 0.4;

@@ -35,6 +35,9 @@ struct IsphContext {
   long long step = 0;
   // Viscosity of every local particle (ghosts too) when it varies; null: the constant -nu.
   const double *viscosity = nullptr;
+  // the viscous solve's initial guess is v^n + dt viscous_rate (the particle's last (v* - v^n) / dt;
+  // -visc_guess last_increment), else v^n; per owned particle, 3 components
+  const double *viscous_rate = nullptr;
 
   // x_ij = x_i - x_j and its squared length.
   double pair(std::size_t i, int j, double *xij) const {

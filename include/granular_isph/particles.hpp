@@ -6,6 +6,8 @@
 // checkpoint, kHalo fields are copied to ghosts at neighbour rebuild, kOutput fields are written to
 // fields.h5 under their name; kCarry fields travel with a particle like kMigrate ones but are not part of a
 // checkpoint (state derived from one step that the next step reads, e.g. the matrix row of last step).
+// kMigrate | kRestartOptional: checkpointed, but a checkpoint without the field (an older one, or one of a
+// run that did not need it) restarts with zeros.
 // Real fields hold `ncomp` doubles per particle; integer fields one int64.
 #include <cstdint>
 #include <string>
@@ -13,7 +15,7 @@
 
 namespace granular_isph {
 
-enum FieldFlag : unsigned { kMigrate = 1u, kHalo = 2u, kOutput = 4u, kCarry = 8u };
+enum FieldFlag : unsigned { kMigrate = 1u, kHalo = 2u, kOutput = 4u, kCarry = 8u, kRestartOptional = 16u };
 
 struct RealField {
   std::string name;

@@ -73,6 +73,7 @@ private:
   // In simulation_viscous.cpp: the predictor with the rheology's viscosity (Picard).
   PetscErrorCode viscousPredict(IsphContext *ctx, double dt, PetscInt nlocal);
   PetscErrorCode updateViscosity(const IsphContext &ctx, const double *velocity);
+  PetscErrorCode recordViscousRate(const IsphContext &ctx, double dt);
   PetscErrorCode recordWallForces(const IsphContext &ctx, double dt);
   PetscErrorCode checkExplicitGrowth(const IsphContext &ctx, double dt) const;
   // With -cfl: fails the step (kSolveFailed, so move() redoes it with dt/2) when a particle became
@@ -110,6 +111,7 @@ private:
   PetscLogEvent rheology_event_ = 0;
   PicardReport picard_report_;
   int wall_force_ = -1; // field: viscous impulse on wall particles since the last output (-output_wall_force)
+  int visc_rate_ = -1;  // field: (v* - v^n) / dt of the particle's last step (-visc_guess)
   int wall_force_step_ = -1; // field: the viscous force on wall particles of this step
   double last_output_time_ = 0.0;
   ViscousReport visc_report_;
