@@ -23,7 +23,10 @@ Definitions (see docs/performance.md):
     reduced to one Richardson/Jacobi sweep per component (PPE_MATMULT_OPTS): its MatMults are then
     (ppe_its + 1) of the PPE matrix and 3 of the viscous matrix per step, which with the default run's
     counts separates the two matrices (same rows: both systems have one row per fluid particle);
-  * ratio = step time / t_matmult.
+  * ratio = step time / t_matmult;
+  * steady step = median of steps.csv's wall_seconds over the steps after the first WARMUP_STEPS (3): those
+    also pay the first touch of the process's memory (page faults), once in a run of any length;
+    steady ratio = steady step / t_matmult.
 
 Usage:
   /usr/bin/python3 tools/bench_isph.py scaling [--sizes 50k,200k,400k] [--ranks 1,2] [--repeats 3]
@@ -55,6 +58,8 @@ EVENTS = ["KSPSolve", "PCSetUp", "PCApply", "MatMult", "MatAssemblyBegin", "MatA
 # our own events (src/linear_system.cpp, src/logging.cpp, src/block_ssor_cg.cpp), absent from logs of
 # older binaries: 0 then. Per run, so that a change to one pass is read by that pass's own time.
 OWN_EVENTS = ["RowsToMatrix", "NearestPairMat", "PpeRows", "ViscRows", "BlockSsorApply"]
+# steps left out of the steady step time (steps.csv wall_seconds): they include first-touch page faults
+WARMUP_STEPS = 3
 # the block Jacobi-CG of the viscous components (src/block_cg.cpp): counted as solver time (KSPSolve_s
 # includes it), and its products (BlockMatMult, logged inside MatMult) are left out of t_matmult
 BLOCK_EVENTS = ["BlockJacobiCG", "BlockSsorCG", "BlockMatMult"]
@@ -188,6 +193,12 @@ def run_one(binary, env, size, ranks, steps, case, label, extra, keep=False):
         row["its_per_step"] = " ".join(f"{r['visc_its']}/{r['ppe_its']}" for r in st)
         row["steps_csv_wall_s_after_first"] = statistics.mean(float(r["wall_seconds"]) for r in st[1:])
         row["steps_csv_wall_s_first"] = float(st[0]["wall_seconds"])
+        # the steady step: the first steps also pay the kernel's zeroing of memory the process touches
+        # for the first time (perf: clear_page_erms, about a second a step in steps 1-3 of the 400k tank),
+        # once in a run of any length; the median of the later steps is what every further step costs
+        later = [float(r["wall_seconds"]) for r in st[WARMUP_STEPS:]] or [float(st[-1]["wall_seconds"])]
+        row["steady_step_s"] = statistics.median(later)
+        row["ratio_steady_over_matmult"] = row["steady_step_s"] / row["t_matmult_s"]
         row["max_speed_end"] = float(st[-1]["max_speed"])
         row["ok"] = 1
     finally:
@@ -201,7 +212,8 @@ RUN_COLUMNS = ["part", "size", "case", "label", "ranks", "repeat", "ok", "error"
                "MatMult_s", "MatMult_count", "MatAssemblyBegin_s", "MatAssemblyEnd_s", "RowsToMatrix_s", "NearestPairMat_s",
                "PpeRows_s", "ViscRows_s", "BlockSsorApply_s", "BlockJacobiCG_s", "BlockSsorCG_s",
                "KSPSolve_count",
-               "PCSetUp_count", "t_matmult_s", "matmult_flops", "ratio_step_over_matmult", "visc_its", "ppe_its",
+               "PCSetUp_count", "t_matmult_s", "matmult_flops", "ratio_step_over_matmult", "steady_step_s",
+               "ratio_steady_over_matmult", "visc_its", "ppe_its",
                "its_per_step", "migrate_s", "halo_s", "neighbours_s", "state_s", "output_s", "setup_s",
                "main_stage_s", "steps_csv_wall_s_first", "steps_csv_wall_s_after_first", "max_speed_end",
                "wall_s", "machine_busy_cores", "loadavg1_before", "binary_sha256", "command"]
@@ -228,7 +240,7 @@ def write_csv(path, rows, columns, append=False):
 
 MED = ["step_s", "motion_s", "solver_s", "own_assembly_s", "PCSetUp_s", "KSPSolve_s", "PCApply_s", "MatMult_s",
        "MatMult_count", "MatAssemblyBegin_s", "MatAssemblyEnd_s", "RowsToMatrix_s", "NearestPairMat_s", "t_matmult_s",
-       "ratio_step_over_matmult",
+       "ratio_step_over_matmult", "steady_step_s", "ratio_steady_over_matmult",
        "visc_its", "ppe_its", "migrate_s", "halo_s", "neighbours_s", "state_s", "output_s", "setup_s",
        "main_stage_s", "wall_s", "machine_busy_cores"]
 
@@ -252,16 +264,18 @@ def medians(rows, keys):
 
 def opts_table(med):
     """Markdown table of option-set medians; the breakdown also in MatMult-equivalents (/ t_matmult)."""
-    lines = ["| size | case | ranks | options | runs | step [s] | MatMult [ms] | step / MatMult | PCSetUp | KSPSolve "
+    lines = ["| size | case | ranks | options | runs | step [s] | MatMult [ms] | step / MatMult | steady step [s] "
+             "| steady / MatMult | PCSetUp | KSPSolve "
              "| own assembly (of it: rows to matrix, nearest-pair matrix) | neighbours | rest | its visc/ppe |",
-             "|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+             "|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
     for m in med:
         t = m["t_matmult_s"]
         rest = m["step_s"] - m["motion_s"] - m["neighbours_s"]
         eq = lambda v: f"{v / t:.0f}"
         lines.append(
             f"| {m['size']} | {m['case']} | {m['ranks']} | {m['label']} | {m['repeats']} | {m['step_s']:.3g} "
-            f"| {t * 1e3:.3g} | **{m['ratio_step_over_matmult']:.0f}** | {eq(m['PCSetUp_s'])} | {eq(m['KSPSolve_s'])} "
+            f"| {t * 1e3:.3g} | **{m['ratio_step_over_matmult']:.0f}** | {m['steady_step_s']:.3g} "
+            f"| **{m['ratio_steady_over_matmult']:.0f}** | {eq(m['PCSetUp_s'])} | {eq(m['KSPSolve_s'])} "
             f"| {eq(m['own_assembly_s'])} ({eq(m['RowsToMatrix_s'])}, {eq(m['NearestPairMat_s'])}) "
             f"| {eq(m['neighbours_s'])} | {eq(rest)} | {m['visc_its']:.3g}/{m['ppe_its']:.3g} |")
     return "\n".join(lines)
@@ -281,6 +295,9 @@ def load_runs(path):
             for e in OWN_EVENTS:  # runs from before these events existed
                 if r.get(f"{e}_s") is None:
                     r[f"{e}_s"] = 0.0
+            for k in ("steady_step_s", "ratio_steady_over_matmult"):  # older runs: no steady step (nan)
+                if r.get(k) is None:
+                    r[k] = float("nan")
             rows.append(r)
     return rows
 
@@ -500,7 +517,8 @@ def main():
         if r["ok"]:
             print(f"{r['particles']} particles, step {r['step_s']:.3f} s, PCSetUp {r['PCSetUp_s']:.3f}, "
                   f"KSPSolve {r['KSPSolve_s']:.3f}, own {r['own_assembly_s']:.3f}, its {r['its_per_step']}, "
-                  f"t_mm {r['t_matmult_s'] * 1e3:.3f} ms, ratio {r['ratio_step_over_matmult']:.0f}, "
+                  f"t_mm {r['t_matmult_s'] * 1e3:.3f} ms, ratio {r['ratio_step_over_matmult']:.0f}, steady step "
+                  f"{r['steady_step_s']:.3f} s, ratio {r['ratio_steady_over_matmult']:.0f}, "
                   f"wall {r['wall_s']:.0f} s", flush=True)
         else:
             print(f"FAILED: {r.get('error')}\n  {r['command']}", flush=True)
