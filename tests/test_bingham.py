@@ -8,7 +8,6 @@
    |b - A v*| / |b| of the last iterate with its own viscosity falls below 1e-6 within 60 solves.
 At the seed's dx 5 mm the plug is 2.4 % fast (the seed: 2.16 %); docs/verification.md has the
 resolution study."""
-import csv
 import os
 import sys
 
@@ -48,8 +47,7 @@ def main():
     out = lib.scratch("bingham_picard")
     lib.run(["-options_file", CASE, "-t_end", "0.005", "-visc_picard_max_it", "60", "-visc_picard_rtol", "1e-6",
              "-output_dir", out], ranks=2)
-    with open(os.path.join(out, "steps.csv")) as f:
-        rows = list(csv.DictReader(f))
+    rows = lib.steps_csv(out)
     its = [int(row["picard_its"]) for row in rows]
     residuals = [float(row["picard_residual"]) for row in rows]
     results.append((f"Picard converges at every step: iterations {its}, nonlinear residuals <= "

@@ -1,8 +1,9 @@
 """A step whose linear solve fails is redone from its start with half the dt (-dt_retries).
 
 The failure is provoked deterministically: the 2D Poiseuille case (nu dt/dx^2 = 4) with the viscous
-solve capped at -visc_ksp_max_it 12 and started from v^n (-visc_guess velocity). At dt = 1e-3 s the block Jacobi-CG needs 13-24 iterations a
-component, at dt/2 and dt/4 fewer, so steps fail at dt and pass at a retried dt. Asserted:
+solve capped at -visc_ksp_max_it 12 and started from v^n (-visc_guess velocity). At dt = 1e-3 s the
+block Jacobi-CG needs 13-24 iterations a component, at dt/2 and dt/4 fewer, so steps fail at dt and
+pass at a retried dt. Asserted:
  - the run completes (exit 0); steps.csv's `retries` column is > 0 on some steps and each step's dt is
    the normal dt halved `retries` times (the next step returns to the normal dt);
  - the result is the same physics: the steady profile within 1 % of the analytic solution (centre and

@@ -68,8 +68,10 @@ def main():
             "-wall_box_0", "0,0,0.4,0.3", "-wall_box_0_faces", "xlo,ylo", "-solid_box_0", "0.4,-0.06,0.46,0.3",
             "-solid_box_0_kind", "structure", "-fluid_box_0", "0,0,0.4,0.2", "-dt", "0.01", "-output_interval", "0.05"]
     no_reuse = ["-visc_pc_reuse", "1", "-ppe_pc_reuse", "1"]
+    straight_runs = {}
     for label, extra in (("rebuilt every step", no_reuse), ("default reuse", [])):
         straight, chunked = lib.scratch("isph_straight"), lib.scratch("isph_chunked")
+        straight_runs[label] = straight
         lib.run(tank + extra + ["-t_end", "0.1", "-output_dir", straight], ranks=2)
         lib.run(tank + extra + ["-t_end", "0.05", "-output_dir", chunked], ranks=2)
         lib.run(tank + extra + ["-t_end", "0.1", "-output_dir", chunked, "-restart",
@@ -101,9 +103,7 @@ def main():
     lib.run(tank + no_reuse + ["-t_end", "0.05", "-output_dir", older, "-visc_guess", "velocity"], ranks=2)
     proc = lib.run(tank + no_reuse + ["-t_end", "0.1", "-output_dir", older, "-restart",
                                       os.path.join(older, "checkpoint.h5")], ranks=2, check=False)
-    straight = lib.scratch("isph_straight_guess")
-    lib.run(tank + no_reuse + ["-t_end", "0.1", "-output_dir", straight], ranks=2)
-    a, b = lib.read_step(straight), lib.read_step(older)
+    a, b = lib.read_step(straight_runs["rebuilt every step"]), lib.read_step(older)
     dev = np.abs(a["velocity"] - b["velocity"]).max() / (9.81 * 0.01)
     results.append((f"restart from a checkpoint without viscous_rate: exit {proc.returncode}, step "
                     f"{b['attrs']['step']}, velocity within {dev:.1e} g dt <= 1e-6 of the straight run",
