@@ -43,6 +43,11 @@ def main():
     print(f"{geom['dim']}D flume at {geom['angle']:g} deg, {geom['rheology']}, dx {geom['dx']:g} m, "
           f"run to t = {row['t_reached']:.3f} s; force over the {geom['width']:g} m width")
     print(f"  sand first loads the wall at t = {t[loaded[0]]:.3f} s" if loaded.size else "  the wall is never loaded")
+    # the first load of docs/validation.md's 3D tables: the first step above 1 N (the wall carries a few
+    # millinewtons for some steps before the front arrives)
+    above = np.flatnonzero(force > 1.0)
+    if above.size:
+        print(f"  force first above 1 N at t = {t[above[0]]:.3f} s")
     print(f"  peak {row['peak_N']:.0f} N at t = {row['t_peak']:.3f} s (smoothed over {a.smooth:g} s; "
           f"raw per-step maximum {row['raw_peak_N']:.0f} N)")
     print(f"  plateau (mean over the last {a.plateau_window:g} s) {row['plateau_N']:.0f} N; peak / plateau "
