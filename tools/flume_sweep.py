@@ -4,13 +4,15 @@ tabulates the impact force on the end wall against what is known of the experime
 
   /usr/bin/python3 tools/flume_sweep.py --dim 2 --dx 0.005 --t-end 3 --ranks 2 --tag 2d_dx5
   /usr/bin/python3 tools/flume_sweep.py --dim 3 --dx 0.01 --angles 45,65 --no-run --tag 3d_dx10
+  /usr/bin/python3 tools/flume_sweep.py --from-csv docs/bench/flume_force_3d_dx10_60_mu_i.csv,... --tag T --png F
 
 Runs input/moriguchi_<dim>d.opts (mu_i) and input/moriguchi_<dim>d_mc_bingham.opts with -flume_angle,
 -dx, -t_end into <out>/<dim>d_<model>_<angle>_dx<mm> (source tools/mpi_env.sh first); a run whose
 steps.csv already reaches -t_end is not repeated (--force repeats it), --no-run only analyses, and
 --resume continues an incomplete run from its checkpoint.h5 (a 3D run stopped between sessions). A run
 that stops early (the solver's error) is kept and marked with the time it reached; each run's output
-is in <dir>/run.log. Writes to --csv-dir:
+is in <dir>/run.log. --from-csv analyses and plots force series written by earlier sweeps (runs whose
+directories are gone) instead of run directories. Writes to --csv-dir:
   flume_force_<tag>.csv   angle,model,dim,dx,time,force_N: the probe every step, N over the full width
                           (2D: N/m times -flume_width, tools/flume_case.py)
   flume_peaks_<tag>.csv   per angle and model: peak force and its time, the plateau (mean over the last
@@ -104,18 +106,40 @@ def analyse(d, model, angle, a):
     with h5py.File(os.path.join(d, "fields.h5"), "r") as f:
         geom = flume_geometry(options_of(f))
     t, force = wall_force(d, geom)
+    return analyse_series(t, force, model, angle, geom["dim"], geom["dx"], a)
+
+
+def analyse_series(t, force, model, angle, dim, dx, a):
+    """The peak table's row and the series rows of one run's probe force."""
     fs = smooth(t, force, a.smooth)
     k = int(np.argmax(fs))
     t_end = float(t[-1])
     late = t >= t_end - a.plateau_window
     plateau = float(np.mean(force[late]))
-    row = {"angle": angle, "model": model, "dim": geom["dim"], "dx": geom["dx"], "t_reached": t_end,
+    row = {"angle": angle, "model": model, "dim": dim, "dx": dx, "t_reached": t_end,
            "peak_N": float(fs[k]), "t_peak": float(t[k]), "raw_peak_N": float(force.max()),
            "plateau_N": plateau, "peak_over_plateau": float(fs[k]) / plateau if plateau > 0 else float("nan")}
     # a peak inside the plateau window is the force still rising at the end, not an impact peak
     row["distinct_peak"] = (bool(row["peak_over_plateau"] > a.distinct and t[k] < t_end - a.plateau_window)
                             if plateau > 0 else "")
-    return row, [(angle, model, geom["dim"], geom["dx"], float(ti), float(fi)) for ti, fi in zip(t, force)]
+    return row, [(angle, model, dim, dx, float(ti), float(fi)) for ti, fi in zip(t, force)]
+
+
+def runs_from_csv(paths):
+    """(angle, model) -> (dim, dx, t, force) from flume_force_<tag>.csv files (runs no longer on disk)."""
+    runs = {}
+    for path in paths:
+        with open(path, newline="") as f:
+            for r in csv.DictReader(f):
+                angle = float(r["angle"])
+                key = (int(angle) if angle.is_integer() else angle, r["model"])
+                if key not in runs:
+                    runs[key] = (int(r["dim"]), float(r["dx"]), [], [])
+                elif runs[key][:2] != (int(r["dim"]), float(r["dx"])):
+                    raise SystemExit(f"{path}: {key} appears at two resolutions")
+                runs[key][2].append(float(r["time"]))
+                runs[key][3].append(float(r["force_N"]))
+    return {k: (dim, dx, np.array(t), np.array(f)) for k, (dim, dx, t, f) in runs.items()}
 
 
 def write_csv(path, rows):
@@ -149,7 +173,10 @@ def main():
                          "write one every 0.5 s)")
     ap.add_argument("--csv-dir", default=os.path.join(ROOT, "docs", "bench"))
     ap.add_argument("--png", help="force-time plot")
+    ap.add_argument("--from-csv", help="comma-separated flume_force_*.csv files: analyse and plot these series "
+                                       "instead of run directories (implies --no-run)")
     a = ap.parse_args()
+    from_csv = runs_from_csv(a.from_csv.split(",")) if a.from_csv else None
     tag = a.tag or f"{a.dim}d_dx{1000 * a.dx:g}"
     angles = [float(x) for x in a.angles.split(",")]
     angles = [int(x) if x.is_integer() else x for x in angles]
@@ -157,6 +184,16 @@ def main():
     peaks, series = [], []
     for model in models:
         for angle in angles:
+            if from_csv is not None:
+                if (angle, model) not in from_csv:
+                    print(f"no series for {angle} deg {model} in --from-csv")
+                    continue
+                dim, dx, t, force = from_csv[(angle, model)]
+                row, s = analyse_series(t, force, model, angle, dim, dx, a)
+                row["complete"] = row["t_reached"] >= a.t_end - 1e-6
+                peaks.append(row)
+                series += s
+                continue
             d = run_dir(a.out, a.dim, model, angle, a.dx)
             if not a.no_run:
                 d, _ = run(a, a.dim, model, angle)
@@ -211,10 +248,11 @@ def plot(png, series, models, angles, tag, window):
     data = np.array([(s[0], s[4], s[5]) for s in series], dtype=float)
     model_of = np.array([s[1] for s in series])
     for ax, model in zip(axes[0], models):
-        for angle in angles:
+        for n, angle in enumerate(angles):
             sel = (model_of == model) & (data[:, 0] == angle)
             if np.any(sel):  # the force the peaks are read from: single-step spikes would set the scale
-                ax.plot(data[sel, 1], smooth(data[sel, 1], data[sel, 2], window), lw=0.8, label=f"{angle} deg")
+                ax.plot(data[sel, 1], smooth(data[sel, 1], data[sel, 2], window), lw=0.8, color=f"C{n}",
+                        label=f"{angle} deg")  # one colour per angle in every panel
         ax.axhline(PLATEAU_N, color="0.5", ls=":", lw=0.8)
         ax.set_title(f"{model} ({tag}), {1000 * window:g} ms moving average", fontsize=9)
         ax.set_xlabel("t [s]")
