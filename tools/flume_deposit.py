@@ -13,8 +13,10 @@ flume_case.to_lab: H horizontal the way the sand goes, V vertical) gives the slo
 from horizontal: a deposit at the angle of repose gives atan(mu_s) (30 deg for the case files),
 one that flattens as the seed's did (its Fig. 8) goes to 0. The bed itself falls at -flume_angle.
 t_stop: given, or (auto) the first output from which the 99th percentile of the deposit's speeds stays
-below --rest-speed. Drift: slope(t_stop + drift_time) - slope(t_stop), from the outputs nearest those
-times (the run must reach t_stop + drift_time: 5 s after the flow stops means -t_end of about 8 s).
+below --rest-speed. Drift: slope(t_stop + settle + drift_time) - slope(t_stop + settle), from the outputs
+nearest those times (--settle, 0 by default, skips the last sand that slides over the wall after
+t_stop; the run must reach t_stop + settle + drift_time: 5 s after the flow stops means -t_end of
+about 8 s).
 """
 import argparse
 import csv
@@ -49,7 +51,7 @@ def deposit_at(step, geom):
             "deposit_particles": int(body.sum())}
 
 
-def summarise(output_dir, t_stop, drift_time, rest_speed):
+def summarise(output_dir, t_stop, drift_time, rest_speed, settle=0.0):
     with h5py.File(os.path.join(output_dir, "fields.h5"), "r") as f:
         opts = options_of(f)
         geom = flume_geometry(opts)
@@ -64,12 +66,13 @@ def summarise(output_dir, t_stop, drift_time, rest_speed):
            "dx": geom["dx"], "repose_deg": repose, "t_stop": t_stop, "t_last": rows[-1]["time"]}
     if math.isnan(t_stop):
         return out, rows
-    start, end = nearest(rows, t_stop), nearest(rows, t_stop + drift_time)
+    start, end = nearest(rows, t_stop + settle), nearest(rows, t_stop + settle + drift_time)
     spacing = float(np.median(np.diff([r["time"] for r in rows]))) if len(rows) > 1 else 0.0
-    out.update({"slope_stop_deg": start["slope_deg"], "t_end": end["time"], "slope_end_deg": end["slope_deg"],
-                "slope_drift_deg": end["slope_deg"] - start["slope_deg"],
+    out.update({"t_start": start["time"], "slope_stop_deg": start["slope_deg"], "t_end": end["time"],
+                "slope_end_deg": end["slope_deg"], "slope_drift_deg": end["slope_deg"] - start["slope_deg"],
+                "height_start_m": start["height_above_bed"], "height_end_m": end["height_above_bed"],
                 # the outputs fall on the clock's steps, not exactly on t_stop + drift_time
-                "reached_drift_time": end["time"] >= t_stop + drift_time - 0.5 * spacing})
+                "reached_drift_time": end["time"] >= t_stop + settle + drift_time - 0.5 * spacing})
     return out, rows
 
 
@@ -79,23 +82,26 @@ def main():
     ap.add_argument("--t-stop", default="auto", help="[s] or auto")
     ap.add_argument("--drift-time", type=float, default=5.0, help="[s]")
     ap.add_argument("--rest-speed", type=float, default=0.05, help="auto t_stop: p99 speed below this [m/s]")
+    ap.add_argument("--settle", type=float, default=0.0,
+                    help="[s] the drift starts this long after t_stop (the last sand over the wall settles)")
     ap.add_argument("--history", action="store_true", help="print the slope at every output")
     ap.add_argument("--csv")
     a = ap.parse_args()
     t_stop = None if a.t_stop == "auto" else float(a.t_stop)
     results = []
     for d in a.output_dirs:
-        s, rows = summarise(d, t_stop, a.drift_time, a.rest_speed)
+        s, rows = summarise(d, t_stop, a.drift_time, a.rest_speed, a.settle)
         results.append(s)
         if a.history:
             for r in rows:
                 print(f"  {r['time']:7.3f} s  slope {r['slope_deg']:6.2f} deg  ({r['surface_particles']} surface "
                       f"particles, height {r['height_above_bed']:.3f} m, p99 speed {r['p99_speed']:.3f} m/s)")
         if "slope_stop_deg" in s:
-            print(f"{d}: {s['dim']}D {s['model']} {s['angle']:g} deg: slope {s['slope_stop_deg']:.2f} deg at "
-                  f"t_stop {s['t_stop']:.2f} s, {s['slope_end_deg']:.2f} deg at {s['t_end']:.2f} s (drift "
+            print(f"{d}: {s['dim']}D {s['model']} {s['angle']:g} deg: t_stop {s['t_stop']:.2f} s; slope "
+                  f"{s['slope_stop_deg']:.2f} deg at {s['t_start']:.2f} s, {s['slope_end_deg']:.2f} deg at "
+                  f"{s['t_end']:.2f} s (height {s['height_start_m']:.3f} -> {s['height_end_m']:.3f} m; drift "
                   f"{s['slope_drift_deg']:+.2f} deg{'' if s['reached_drift_time'] else ', run too short'}); "
-                  f"atan(mu_s) {s['repose_deg']:.2f} deg")
+                  f"angle of repose {s['repose_deg']:.2f} deg")
         else:
             print(f"{d}: the deposit does not come to rest by t = {s['t_last']:.2f} s (p99 speed >= {a.rest_speed} m/s)")
     if a.csv:
