@@ -125,14 +125,19 @@ def analyse_series(t, force, model, angle, dim, dx, a):
     return row, [(angle, model, dim, dx, float(ti), float(fi)) for ti, fi in zip(t, force)]
 
 
+def angle_value(text):
+    """An angle as the tables print it: 45, not 45.0."""
+    angle = float(text)
+    return int(angle) if angle.is_integer() else angle
+
+
 def runs_from_csv(paths):
     """(angle, model) -> (dim, dx, t, force) from flume_force_<tag>.csv files (runs no longer on disk)."""
     runs = {}
     for path in paths:
         with open(path, newline="") as f:
             for r in csv.DictReader(f):
-                angle = float(r["angle"])
-                key = (int(angle) if angle.is_integer() else angle, r["model"])
+                key = (angle_value(r["angle"]), r["model"])
                 if key not in runs:
                     runs[key] = (int(r["dim"]), float(r["dx"]), [], [])
                 elif runs[key][:2] != (int(r["dim"]), float(r["dx"])):
@@ -178,8 +183,7 @@ def main():
     a = ap.parse_args()
     from_csv = runs_from_csv(a.from_csv.split(",")) if a.from_csv else None
     tag = a.tag or f"{a.dim}d_dx{1000 * a.dx:g}"
-    angles = [float(x) for x in a.angles.split(",")]
-    angles = [int(x) if x.is_integer() else x for x in angles]
+    angles = [angle_value(x) for x in a.angles.split(",")]
     models = a.models.split(",")
     peaks, series = [], []
     for model in models:
@@ -190,17 +194,14 @@ def main():
                     continue
                 dim, dx, t, force = from_csv[(angle, model)]
                 row, s = analyse_series(t, force, model, angle, dim, dx, a)
-                row["complete"] = row["t_reached"] >= a.t_end - 1e-6
-                peaks.append(row)
-                series += s
-                continue
-            d = run_dir(a.out, a.dim, model, angle, a.dx)
-            if not a.no_run:
-                d, _ = run(a, a.dim, model, angle)
-            if not os.path.exists(os.path.join(d, "probes", "flume_wall.csv")):
-                print(f"no run in {d}")
-                continue
-            row, s = analyse(d, model, angle, a)
+            else:
+                d = run_dir(a.out, a.dim, model, angle, a.dx)
+                if not a.no_run:
+                    d, _ = run(a, a.dim, model, angle)
+                if not os.path.exists(os.path.join(d, "probes", "flume_wall.csv")):
+                    print(f"no run in {d}")
+                    continue
+                row, s = analyse(d, model, angle, a)
             row["complete"] = row["t_reached"] >= a.t_end - 1e-6  # a stopped run's "peak" may be its blow-up
             peaks.append(row)
             series += s
