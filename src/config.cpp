@@ -210,6 +210,13 @@ PetscErrorCode readTime(MPI_Comm comm, Config *c) {
                     static_cast<int>(c->dt_retries));
   PetscCall(readInt(ctx, "-max_steps", "stop after this step number; -1 = no limit [-]", &c->max_steps));
   GISPH_INPUT_CHECK(c->max_steps >= -1, "-max_steps %d: must be >= -1", static_cast<int>(c->max_steps));
+  PetscCall(
+      readReal(ctx, "-wall_time_limit",
+               "wall-clock budget of this run, for batch jobs with a time limit: the run ends at the last "
+               "step that leaves room for two more and the final writes, with fields and checkpoint.h5 "
+               "written (continue with -restart); 0 = none [s]",
+               &c->wall_time_limit));
+  GISPH_INPUT_CHECK(c->wall_time_limit >= 0, "-wall_time_limit %g: must be >= 0 [s]", c->wall_time_limit);
   PetscOptionsEnd();
   PetscFunctionReturn(0);
 }

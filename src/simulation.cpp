@@ -38,7 +38,8 @@ double speedOf(const double *v, std::size_t i) {
 
 Simulation::Simulation(MPI_Comm comm, Config config)
     : comm_(comm), config_(std::move(config)),
-      kernel_(config_.kernel, config_.dim, config_.h(), config_.support_over_h) {
+      kernel_(config_.kernel, config_.dim, config_.h(), config_.support_over_h),
+      budget_(config_.wall_time_limit, MPI_Wtime()) {
   MPI_Comm_rank(comm_, &rank_);
   MPI_Comm_size(comm_, &size_);
   fields_ = registerCoreFields(&store_);
@@ -624,6 +625,7 @@ PetscErrorCode Simulation::moveBy(double dt) {
 }
 
 bool Simulation::finished() const {
+  if (out_of_time_) return true;
   if (config_.max_steps >= 0 && clock_.step >= config_.max_steps) return true;
   return clock_.time >= config_.t_end - kTimeTolerance * config_.dt;
 }
@@ -653,8 +655,20 @@ PetscErrorCode Simulation::step() {
   PetscCall(PetscLogStagePop());
   // 3-5. halo, neighbours, state
   PetscCall(prepare());
-  // 6. observe
+  // 6. observe (a run that ends here writes its fields and checkpoint)
+  PetscCall(checkWallClock());
   PetscCall(observe(finished()));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::checkWallClock() {
+  PetscFunctionBeginUser;
+  budget_.recordStep(MPI_Wtime() - step_start_wall_);
+  if (!budget_.limited() || finished()) PetscFunctionReturn(0);
+  // every rank's clock and writes differ a little: the run ends when any rank is out of room
+  int out = budget_.roomForAnotherStep(MPI_Wtime()) ? 0 : 1;
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &out, 1, MPI_INT, MPI_MAX, comm_));
+  out_of_time_ = out != 0;
   PetscFunctionReturn(0);
 }
 
@@ -690,7 +704,9 @@ PetscErrorCode Simulation::observe(bool force_output) {
     PetscCall(probes_->append(clock_.time, forces));
   }
   if (clock_.time >= clock_.next_output - eps || force_output) {
+    const double start = MPI_Wtime();
     PetscCall(writeFieldsWithMeanWallForce());
+    budget_.recordOutput(MPI_Wtime() - start);
     if (config_.output_interval > 0)
       while (clock_.next_output <= clock_.time + eps) clock_.next_output += config_.output_interval;
   }
@@ -699,8 +715,10 @@ PetscErrorCode Simulation::observe(bool force_output) {
     if (checkpoint_due)
       while (clock_.next_checkpoint <= clock_.time + eps)
         clock_.next_checkpoint += config_.checkpoint_interval;
+    const double start = MPI_Wtime();
     PetscCall(writeCheckpoint(comm_, config_.output_dir + "/checkpoint.h5", config_, store_, *domain_, clock_,
                               output_->history()));
+    budget_.recordCheckpoint(MPI_Wtime() - start);
   }
   if (clock_.step > 0 && (clock_.step % config_.log_interval == 0 || force_output)) {
     const double now = MPI_Wtime();
@@ -742,6 +760,15 @@ PetscErrorCode Simulation::run() {
   // the solvers' options, some of which PETSc reads only at the first preconditioner set-up
   PetscCall(checkUnusedOptions(config_, SolverOptions::Checked));
   while (!finished()) PetscCall(step());
+  if (out_of_time_) {
+    PetscCall(
+        PetscPrintf(comm_,
+                    "stopped by -wall_time_limit %g s after %.2f s: step %lld, t %.6g of %g s; fields in "
+                    "%s/fields.xmf; continue with the same options and -restart %s/checkpoint.h5\n",
+                    budget_.limit(), budget_.elapsed(MPI_Wtime()), static_cast<long long>(clock_.step),
+                    clock_.time, config_.t_end, config_.output_dir.c_str(), config_.output_dir.c_str()));
+    PetscFunctionReturn(0);
+  }
   PetscCall(PetscPrintf(comm_,
                         "done: step %lld, t %.6g s; fields in %s/fields.xmf, checkpoint %s/checkpoint.h5\n",
                         static_cast<long long>(clock_.step), clock_.time, config_.output_dir.c_str(),

@@ -3,7 +3,7 @@
 set(test_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1;OMPI_MCA_btl=self,vader;OMPI_MCA_rmaps_base_oversubscribe=1")
 
 add_executable(unit_tests test_main.cpp test_kernel.cpp test_operators.cpp test_neighbors.cpp test_config.cpp test_rheology.cpp
-                          test_rank_colouring.cpp test_surface_islands.cpp)
+                          test_rank_colouring.cpp test_surface_islands.cpp test_wall_clock_budget.cpp)
 target_link_libraries(unit_tests PRIVATE granular_isph_core GTest::gtest)
 target_compile_options(unit_tests PRIVATE -Wall -Wextra)
 

@@ -2,9 +2,12 @@
 repartitioning active; steps.csv and the XDMF history carry on across the restart; a restart on a
 different rank count repartitions and still gives the same particles; an ISPH run with a force probe
 continues bit for bit, its probes/<name>.csv included, when every step builds its own preconditioners,
-and to solver tolerance with the default preconditioner reuse."""
+and to solver tolerance with the default preconditioner reuse; a run cut by -wall_time_limit ends inside
+its budget with its fields and checkpoint written and continues from it bit for bit."""
 import os
+import re
 import sys
+import time
 
 import numpy as np
 
@@ -108,7 +111,41 @@ def main():
     results.append((f"restart from a checkpoint without viscous_rate: exit {proc.returncode}, step "
                     f"{b['attrs']['step']}, velocity within {dev:.1e} g dt <= 1e-6 of the straight run",
                     proc.returncode == 0 and b["attrs"]["step"] == 10 and dev <= 1e-6))
+    results += wall_time_limit_chunks()
     return lib.report(results)
+
+
+def wall_time_limit_chunks():
+    """A run cut by -wall_time_limit ends inside its budget with exit 0, its last step's fields and a
+    checkpoint written, and continues from it bit for bit: the chunks of a batch job with a time limit."""
+    limit = 2.0
+    # 10,000 steps: tens of seconds on any machine, so the limit must cut the run
+    scene = SCENE + ["-log_interval", "1000"]
+    cut = lib.scratch("wall_limit_cut")
+    start = time.monotonic()
+    proc = lib.run(scene + ["-t_end", "40", "-output_dir", cut, "-wall_time_limit", str(limit)], ranks=2)
+    outside = time.monotonic() - start
+    found = re.search(r"stopped by -wall_time_limit \S+ s after ([0-9.]+) s: step (\d+), t ([0-9.e+-]+)", proc.stdout)
+    results = [("-wall_time_limit 2: the run says it stopped by the limit, exit 0", found is not None)]
+    if not found:
+        print(proc.stdout[-2000:])
+        return results
+    inside, step, t_cut = float(found.group(1)), int(found.group(2)), float(found.group(3))
+    rows = lib.steps_csv(cut)
+    last = lib.read_step(cut)
+    results.append((f"the run ended within its budget: {inside:.1f} s of {limit} s by its own clock, {outside:.1f} s "
+                    "with mpirun's start and end (<= limit + 3 s)", inside <= limit and outside <= limit + 3.0))
+    results.append((f"cut at step {step} (t {t_cut:g} of 40 s): steps.csv ends there and the last step file is it",
+                    int(rows[-1]["step"]) == step and last["attrs"]["step"] == step and 0 < t_cut < 40))
+    # the next chunk, to a t_end a few steps on, against one straight run to the same time
+    t_end = f"{t_cut + 0.04:.6g}"
+    lib.run(scene + ["-t_end", t_end, "-output_dir", cut, "-restart", os.path.join(cut, "checkpoint.h5")], ranks=2)
+    straight = lib.scratch("wall_limit_straight")
+    lib.run(scene + ["-t_end", t_end, "-output_dir", straight], ranks=2)
+    got = [int(r["step"]) for r in lib.steps_csv(cut)]
+    results.append((f"cut + restart == straight to t = {t_end} s, every field bit for bit, steps.csv 1..{step + 10} once",
+                    compare(lib.read_step(straight), lib.read_step(cut)) and got == list(range(1, step + 11))))
+    return results
 
 
 if __name__ == "__main__":

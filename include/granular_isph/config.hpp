@@ -108,6 +108,7 @@ struct Config {
   double dt = 1e-3;
   double cfl = 0.0; // 0: fixed dt; > 0: dt = min(-dt, cfl h / max speed)
   PetscInt max_steps = -1;
+  double wall_time_limit = 0.0; // [s] of wall clock; 0: none (wall_clock_budget.hpp)
   PetscInt dt_retries = 3; // a step whose linear solve fails is redone from its start with dt/2, this often
   // Material
   Vec3 gravity{0, -9.81, 0};

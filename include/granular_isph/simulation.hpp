@@ -18,6 +18,7 @@
 #include "granular_isph/probes.hpp"
 #include "granular_isph/rheology.hpp"
 #include "granular_isph/viscous_solver.hpp"
+#include "granular_isph/wall_clock_budget.hpp"
 
 #include <memory>
 
@@ -43,7 +44,9 @@ public:
   PetscErrorCode run();
   // One step of the loop (for tests).
   PetscErrorCode step();
+  // t_end or -max_steps reached, or -wall_time_limit left no room for another step
   bool finished() const;
+  bool stoppedByWallClock() const { return out_of_time_; }
 
   const Config &config() const { return config_; }
   const ParticleStore &store() const { return store_; }
@@ -83,6 +86,8 @@ private:
   PetscErrorCode pressureSolve(const IsphContext &ctx, double dt, PetscInt nlocal);
   double chooseDt() const;
   PetscErrorCode observe(bool force_output);
+  // Records the step's time and decides, on all ranks together, whether -wall_time_limit ends the run.
+  PetscErrorCode checkWallClock();
   // Writes the step's fields; the wall_force field becomes the mean force since the last output.
   PetscErrorCode writeFieldsWithMeanWallForce();
   PetscErrorCode logStartup() const;
@@ -134,6 +139,8 @@ private:
   double interval_start_wall_ = 0.0;
   std::int64_t interval_start_step_ = 0;
   double step_start_wall_ = 0.0;
+  WallClockBudget budget_;
+  bool out_of_time_ = false; // -wall_time_limit ends the run after this step
 };
 
 } // namespace granular_isph
