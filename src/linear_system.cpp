@@ -768,6 +768,7 @@ PetscErrorCode LinearSolver::solve(Vec b, Vec x, Vec reference, const char *syst
   // the fresh iteration count, and when it fails the preconditioner is rebuilt for this operator and
   // the solve repeated from the same initial guess.
   const bool reused = shell_ && !rebuilt_ && fresh_its_ >= 0;
+  PetscInt failed_its = 0; // of a reused preconditioner's attempt that was redone
   Vec guess = nullptr;
   if (reused) {
     PetscCall(VecDuplicate(x, &guess));
@@ -780,6 +781,7 @@ PetscErrorCode LinearSolver::solve(Vec b, Vec x, Vec reference, const char *syst
   if (reused) {
     PetscCall(KSPSetTolerances(ksp_, rtol, floor, dtol, maxits));
     if (report->reason <= 0) {
+      PetscCall(KSPGetIterationNumber(ksp_, &failed_its));
       PetscCall(buildInner(op_));
       inner_uses_ = 1;
       op_its_ = 0;
@@ -794,7 +796,8 @@ PetscErrorCode LinearSolver::solve(Vec b, Vec x, Vec reference, const char *syst
   // to step through the warm start
   if (null_space_) PetscCall(MatNullSpaceRemove(null_space_, x));
   PetscCall(KSPGetIterationNumber(ksp_, &report->iterations));
-  op_its_ = std::max(op_its_, report->iterations);
+  op_its_ = std::max(op_its_, report->iterations); // the growth rule judges the last attempt
+  report->iterations += failed_its;
   PetscCall(KSPGetResidualNorm(ksp_, &report->residual));
   PetscReal xnorm;
   PetscCall(VecNorm(x, NORM_2, &xnorm));

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -121,7 +122,8 @@ TEST(PreconditionerReuse, RenumberedOperatorSameIterationsAndSolutionWrongRowsCo
                 wrong ? "wrong" : "the right", int(second.iterations));
     EXPECT_TRUE(first.rebuilt);
     // told the wrong rows, the reused preconditioner does not fit: its solve stops at 4x the fresh
-    // iteration count (it took 231 iterations without that cap) and the solver rebuilds it
+    // iteration count (it took 231 iterations without that cap) and the solver rebuilds it; the
+    // report counts both attempts
     EXPECT_EQ(second.rebuilt, wrong);
     if (!wrong) {
       EXPECT_EQ(second.iterations, first.iterations);
@@ -136,7 +138,8 @@ TEST(PreconditionerReuse, RenumberedOperatorSameIterationsAndSolutionWrongRowsCo
       EXPECT_TRUE(solveWith(&solver, A2, b2, true, &moved).rebuilt);
       EXPECT_TRUE(solveWith(&solver, A2, b2, true, nullptr).rebuilt);
     } else {
-      EXPECT_LE(second.iterations, 2 * first.iterations) << "first " << first.iterations;
+      const PetscInt cap = std::max<PetscInt>(30, 4 * first.iterations);
+      EXPECT_EQ(second.iterations, cap + first.iterations) << "first " << first.iterations;
     }
   }
   MatDestroy(&A1);

@@ -102,8 +102,8 @@ PetscErrorCode nearestPairMatrix(Mat A, double threshold, Mat *P);
 PetscErrorCode dominanceMargin(Mat A, PetscReal *margin);
 
 struct SolveReport {
-  PetscInt iterations = 0;
-  PetscReal residual = 0; // final residual norm the KSP reports
+  PetscInt iterations = 0; // all of them: with a reused preconditioner that failed, its attempt's too
+  PetscReal residual = 0;  // final residual norm the KSP reports
   PetscReal rhs_norm = 0;
   KSPConvergedReason reason = KSP_CONVERGED_ITERATING;
 };
