@@ -36,6 +36,17 @@ def analytic(y, t, F, nu, L, terms=200):
     return u
 
 
+def profile_errors(t, u, exact, centre, umax):
+    """The errors of a velocity profile u against the exact one, relative to the peak speed umax."""
+    return {
+        "time": t,
+        "u_max_analytic": umax,
+        "centre_error": float(np.max(np.abs(u[centre] - exact[centre])) / umax) if centre.any() else float("nan"),
+        "l2_error": float(np.sqrt(np.mean((u - exact) ** 2)) / umax),
+        "linf_error": float(np.max(np.abs(u - exact)) / umax),
+    }
+
+
 def errors(output_dir, width=None, step=None, steady=False):
     opts, g, t = read_step(output_dir, step)
     fluid = g["kind"] == 0
@@ -51,11 +62,7 @@ def errors(output_dir, width=None, step=None, steady=False):
     dx = float(opts["-dx"])
     centre = np.abs(y - width / 2) < 0.51 * dx  # the two layers next to the centre line
     return {
-        "time": t,
-        "u_max_analytic": umax,
-        "centre_error": float(np.max(np.abs(u[centre] - exact[centre])) / umax) if centre.any() else float("nan"),
-        "l2_error": float(np.sqrt(np.mean((u - exact) ** 2)) / umax),
-        "linf_error": float(np.max(np.abs(u - exact)) / umax),
+        **profile_errors(t, u, exact, centre, umax),
         "particles": int(fluid.sum()),
     }
 
@@ -90,11 +97,7 @@ def pipe_errors(output_dir, step=None, steady=False):
     q_exact = np.pi * F * R**4 / (8 * nu)
     q = float(np.sum(u) * dx**3 / length)
     return {
-        "time": t,
-        "u_max_analytic": umax,
-        "centre_error": float(np.max(np.abs(u[centre] - exact[centre])) / umax) if centre.any() else float("nan"),
-        "l2_error": float(np.sqrt(np.mean((u - exact) ** 2)) / umax),
-        "linf_error": float(np.max(np.abs(u - exact)) / umax),
+        **profile_errors(t, u, exact, centre, umax),
         "flow_rate": q,
         "flow_rate_analytic": float(q_exact),
         "flow_rate_error": float(q / q_exact - 1),
