@@ -33,6 +33,10 @@ const StepEvents &stepEvents() {
     PetscLogEventRegister("WallContact", id, &v.contact);
     PetscLogEventRegister("WallPressure", id, &v.wall_pressure);
     PetscLogEventRegister("Shifting", id, &v.shifting);
+    PetscLogEventRegister("ViscPredict", id, &v.visc_predict);
+    PetscLogEventRegister("ViscComponents", id, &v.visc_components);
+    PetscLogEventRegister("PressureSolve", id, &v.pressure_solve);
+    PetscLogEventRegister("ViscWallForces", id, &v.wall_forces);
     return v;
   }();
   return e;

@@ -451,7 +451,9 @@ PetscErrorCode Simulation::pressureSolve(const IsphContext &ctx, double dt, Pets
   // the shifting reads the neighbours' surface normals: ghosts need this step's
   if (surface_total_ > 0) PetscCall(halo_.gatherReal(&store_, fields_.surface_normal));
   PetscCall(halo_.gatherReal(&store_, fields_.pressure));
+  PetscCall(PetscLogEventBegin(stepEvents().pressure_solve, 0, 0, 0, 0));
   PetscCall(ppe_.solve(ctx, dt, nlocal, surface_total_, &ppe_report_));
+  PetscCall(PetscLogEventEnd(stepEvents().pressure_solve, 0, 0, 0, 0));
   PetscCall(halo_.gatherReal(&store_, fields_.pressure));
   PetscFunctionReturn(0);
 }

@@ -4,6 +4,7 @@
 // until the nonlinear residual |b(nu_k) - A(nu_k) v*_{k-1}| / |b(nu_k)| <= rtol (v*_{k-1} then solves
 // the system with its own viscosity; k counts the solves). The iterations keep the pair list, the matrix
 // structure and the KSP; only values change. A constant-viscosity Newtonian scene skips all of it.
+#include "granular_isph/logging.hpp"
 #include "granular_isph/shear_rate.hpp"
 #include "granular_isph/simulation.hpp"
 
@@ -43,7 +44,9 @@ PetscErrorCode Simulation::viscousPredict(IsphContext *ctx, double dt, PetscInt 
   if (!rheology_->needsShearRate()) {
     double *nu = store_.real(fields_.viscosity);
     for (std::size_t i : ctx->fluid) nu[i] = config_.nu; // for the output only
+    PetscCall(PetscLogEventBegin(stepEvents().visc_predict, 0, 0, 0, 0));
     PetscCall(visc_.predict(*ctx, dt, nlocal, false, -1.0, &visc_report_));
+    PetscCall(PetscLogEventEnd(stepEvents().visc_predict, 0, 0, 0, 0));
     PetscCall(recordViscousRate(*ctx, dt));
     PetscCall(recordWallForces(*ctx, dt));
     PetscFunctionReturn(0);
@@ -58,7 +61,9 @@ PetscErrorCode Simulation::viscousPredict(IsphContext *ctx, double dt, PetscInt 
     ViscousReport r;
     // from the second iteration on, the initial residual of the solve is the nonlinear residual of
     // the last iterate: when it is small enough, that iterate is the answer and nothing is solved
+    PetscCall(PetscLogEventBegin(stepEvents().visc_predict, 0, 0, 0, 0));
     PetscCall(visc_.predict(*ctx, dt, nlocal, k > 0, k > 0 ? config_.rheo.picard_rtol : -1.0, &r));
+    PetscCall(PetscLogEventEnd(stepEvents().visc_predict, 0, 0, 0, 0));
     total.iterations += r.iterations;
     total.residual = std::max(total.residual, r.residual);
     if (k > 0) {
@@ -89,6 +94,7 @@ PetscErrorCode Simulation::recordViscousRate(const IsphContext &ctx, double dt) 
 PetscErrorCode Simulation::recordWallForces(const IsphContext &ctx, double dt) {
   PetscFunctionBeginUser;
   if (wall_force_ < 0) PetscFunctionReturn(0);
+  PetscCall(PetscLogEventBegin(stepEvents().wall_forces, 0, 0, 0, 0));
   double *force = store_.real(wall_force_step_);
   std::fill(force, force + 3 * store_.numLocal(), 0.0);
   visc_.wallForces(ctx, force);
@@ -96,6 +102,7 @@ PetscErrorCode Simulation::recordWallForces(const IsphContext &ctx, double dt) {
   // a retried step restores the field with the others, so only the step that passed adds its impulse
   double *impulse = store_.real(wall_force_);
   for (std::size_t k = 0; k < 3 * store_.numOwned(); ++k) impulse[k] += dt * force[k];
+  PetscCall(PetscLogEventEnd(stepEvents().wall_forces, 0, 0, 0, 0));
   PetscFunctionReturn(0);
 }
 

@@ -332,6 +332,7 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
     for (int d = 0; d < dim; ++d) {
       LinearSolver &solver = d == 0 ? solver_ : component_solver_[d - 1];
       if (d > 0) {
+        PetscCall(PetscLogEventBegin(stepEvents().visc_components, 0, 0, 0, 0));
         Mat &A_d = component_matrix_[d - 1];
         if (same_pattern && A_d) {
           PetscCall(MatCopy(A_, A_d, SAME_NONZERO_PATTERN));
@@ -342,6 +343,7 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
         PetscCall(MatGetDiagonal(A_, residual));
         PetscCall(VecAXPY(residual, 1.0, s_d[d]));
         PetscCall(MatDiagonalSet(A_d, residual, INSERT_VALUES));
+        PetscCall(PetscLogEventEnd(stepEvents().visc_components, 0, 0, 0, 0));
         // rows_before is valid for this solver only when its last operator had the rows of the last
         // predict (it was not skipped by a block Jacobi solve or an accepted guess since)
         const bool in_sync = component_pattern_ == (same_pattern ? pattern_ : pattern_ - 1);

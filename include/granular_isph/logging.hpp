@@ -18,6 +18,8 @@ const LogStages &logStages();
 // step's own assembly (docs/performance.md).
 struct StepEvents {
   PetscLogEvent context, old_gradient, visc_rows, ppe_rows, correct, contact, wall_pressure, shifting;
+  // the whole of a part, for what its inner events leave out
+  PetscLogEvent visc_predict, visc_components, pressure_solve, wall_forces;
 };
 const StepEvents &stepEvents();
 
