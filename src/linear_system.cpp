@@ -670,8 +670,11 @@ PetscErrorCode LinearSolver::setReusedOperator(Mat A, const std::vector<PetscInt
   PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &known, 1, MPIU_INT, MPI_MIN,
                              PetscObjectComm(reinterpret_cast<PetscObject>(A))));
   // every term is the same on all ranks (global sizes, iteration counts, the caller's state)
-  bool rebuild = discard_ || !inner_ || !known || inner_uses_ >= reuse_max_ || M != inner_global_ ||
-                 (fresh_its_ >= 0 && op_its_ > reuse_growth_ * fresh_its_);
+  // after a reused preconditioner failed, the next reuse_max_ operators get their own (backoff_)
+  const bool backing_off = backoff_ > 0;
+  if (backing_off) --backoff_;
+  bool rebuild = discard_ || backing_off || !inner_ || !known || inner_uses_ >= reuse_max_ ||
+                 M != inner_global_ || (fresh_its_ >= 0 && op_its_ > reuse_growth_ * fresh_its_);
   if (!rebuild) {
     bool mapped = false;
     PetscCall(mapRows(A, *rows_before, &mapped));
@@ -782,6 +785,13 @@ PetscErrorCode LinearSolver::solve(Vec b, Vec x, Vec reference, const char *syst
     PetscCall(KSPSetTolerances(ksp_, rtol, floor, dtol, maxits));
     if (report->reason <= 0) {
       PetscCall(KSPGetIterationNumber(ksp_, &failed_its));
+      // a matrix that changes so fast that a hierarchy one step old fails (a granular material's
+      // viscosity leaving or reaching its cap) would fail the next reuse too: at dx 5 mm in the 3D flume
+      // nearly every reuse did, which made the viscous solve 2.3 times as slow as a new hierarchy every
+      // step (docs/performance.md "Session 13"). So reuse pauses, for as many operators as one serves
+      // and twice as long after each further failure in a row (at most 64 times).
+      backoff_ = reuse_max_ << std::min<PetscInt>(failed_reuses_, 6);
+      ++failed_reuses_;
       PetscCall(buildInner(op_));
       inner_uses_ = 1;
       op_its_ = 0;
@@ -789,6 +799,8 @@ PetscErrorCode LinearSolver::solve(Vec b, Vec x, Vec reference, const char *syst
       PetscCall(VecCopy(guess, x));
       PetscCall(KSPSolve(ksp_, b, x));
       PetscCall(KSPGetConvergedReason(ksp_, &report->reason));
+    } else {
+      failed_reuses_ = 0;
     }
     PetscCall(VecDestroy(&guess));
   }

@@ -140,6 +140,18 @@ TEST(PreconditionerReuse, RenumberedOperatorSameIterationsAndSolutionWrongRowsCo
     } else {
       const PetscInt cap = std::max<PetscInt>(30, 4 * first.iterations);
       EXPECT_EQ(second.iterations, cap + first.iterations) << "first " << first.iterations;
+      // a failed reuse pauses the reuse for as many operators as one preconditioner serves (3): each
+      // of them gets its own; the next one tries again, and when that fails too (wrong rows again), the
+      // pause is twice as long (6); a reuse that works ends the doubling
+      bool a2 = true; // the last operator was A2
+      const auto next = [&](const std::vector<PetscInt> *rows) {
+        a2 = !a2;
+        return solveWith(&solver, a2 ? A2 : A1, a2 ? b2 : b1, a2, rows).rebuilt;
+      };
+      for (int k = 0; k < 3; ++k) EXPECT_TRUE(next(&moved)) << "first pause, operator " << k;
+      EXPECT_TRUE(next(&unmoved)) << "the retried reuse failed and was rebuilt";
+      for (int k = 0; k < 6; ++k) EXPECT_TRUE(next(&moved)) << "second pause, operator " << k;
+      EXPECT_FALSE(next(&moved)) << "reused after the second pause";
     }
   }
   MatDestroy(&A1);

@@ -222,6 +222,8 @@ private:
   VecScatter to_inner_ = nullptr;    // current rows -> inner_'s rows (null: local_perm_ or the same rows)
   std::vector<PetscInt> local_perm_; // when all inner rows are local: inner local index of each row
   PetscInt inner_uses_ = 0;          // operators inner_ has served
+  PetscInt backoff_ = 0;             // operators still to get their own preconditioner after a failed reuse
+  PetscInt failed_reuses_ = 0;       // reuses in a row that failed (each doubles the next pause)
   PetscInt inner_global_ = -1;       // global rows of inner_'s operator
   PetscInt fresh_its_ = -1;          // most iterations of a solve with the fresh inner_
   PetscInt op_its_ = 0;              // most iterations of a solve with the current operator
