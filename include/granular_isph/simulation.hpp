@@ -46,7 +46,6 @@ public:
   PetscErrorCode step();
   // t_end or -max_steps reached, or -wall_time_limit left no room for another step
   bool finished() const;
-  bool stoppedByWallClock() const { return out_of_time_; }
 
   const Config &config() const { return config_; }
   const ParticleStore &store() const { return store_; }
