@@ -287,9 +287,13 @@ PetscErrorCode Simulation::anchorIslands() {
   std::fill(anchored, anchored + store_.numLocal(), 0.0);
   const std::int64_t *kind = store_.integer(fields_.kind);
   double *surface = store_.real(fields_.free_surface);
+  // a link is a pair closer than -free_surface_link_distance (gradientFactor <= 0 and 0 beyond the
+  // support, so 0 there links every pair)
+  const double link = config_.free_surface_link_distance;
+  const double min_link = link > 0.0 ? -kernel_.gradientFactor(link * config_.dx) : 0.0;
   for (;;) {
-    std::int64_t added =
-        static_cast<std::int64_t>(propagateAnchors(neighbors_, kind, surface, store_.numOwned(), anchored));
+    std::int64_t added = static_cast<std::int64_t>(
+        propagateAnchors(neighbors_, kind, surface, store_.numOwned(), min_link, anchored));
     PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &added, 1, MPI_INT64_T, MPI_SUM, comm_));
     if (added == 0) break;
     PetscCall(halo_.gatherReal(&store_, anchor_));

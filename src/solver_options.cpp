@@ -179,6 +179,16 @@ PetscErrorCode solverOptionsFromOptions(MPI_Comm comm, Config *c) {
         "-free_surface_hysteresis %g: must be in [0, 0.05] (the second layer of a lattice has 0.98 "
         "rho0)",
         c->free_surface_hysteresis);
+    PetscCall(
+        readReal(ctx, "-free_surface_link_distance",
+                 "fluid pairs closer than this anchor a group of particles to a free-surface particle; a "
+                 "group linked to none through such pairs is on the free surface (0: every pair of the "
+                 "support) [dx]",
+                 &c->free_surface_link_distance));
+    GISPH_INPUT_CHECK(
+        c->free_surface_link_distance >= 0 && c->free_surface_link_distance <= c->support() / c->dx,
+        "-free_surface_link_distance %g: must be in [0, %g] (0 = every pair; the support is %g dx)",
+        c->free_surface_link_distance, c->support() / c->dx, c->support() / c->dx);
   }
   PetscCall(readReal(
       ctx, "-shifting_coefficient",

@@ -7,7 +7,8 @@
 namespace granular_isph {
 
 std::size_t propagateAnchors(const NeighborList &pairs, const std::int64_t *kind, const double *surface,
-                             std::size_t num_owned, double *anchored) {
+                             std::size_t num_owned, double min_link, double *anchored) {
+  auto links = [&](std::int64_t e) { return min_link <= 0.0 || -pairs.f[e] >= min_link; };
   std::vector<std::size_t> queue;
   std::size_t added = 0;
   auto anchor = [&](std::size_t i) {
@@ -22,7 +23,7 @@ std::size_t propagateAnchors(const NeighborList &pairs, const std::int64_t *kind
       queue.pop_back();
       for (auto e = pairs.begin(i); e < pairs.end(i); ++e) {
         const auto j = static_cast<std::size_t>(pairs.j[e]);
-        if (j >= num_owned || kind[j] != kFluid || anchored[j] > 0.5) continue;
+        if (j >= num_owned || kind[j] != kFluid || anchored[j] > 0.5 || !links(e)) continue;
         anchor(j);
       }
     }
@@ -39,7 +40,7 @@ std::size_t propagateAnchors(const NeighborList &pairs, const std::int64_t *kind
     bool seed = false;
     for (auto e = pairs.begin(i); !seed && e < pairs.end(i); ++e) {
       const auto j = static_cast<std::size_t>(pairs.j[e]);
-      seed = j >= num_owned && kind[j] == kFluid && anchored[j] > 0.5;
+      seed = j >= num_owned && kind[j] == kFluid && anchored[j] > 0.5 && links(e);
     }
     if (seed) anchor(i);
   }

@@ -41,11 +41,11 @@ TEST(SurfaceIslands, AnchorsThroughFlaggedParticlesAndAnchoredGhostsOnly) {
   std::vector<double> surface(11, 0.0), anchored(11, 0.0);
   surface[1] = 1.0;
   anchored[8] = 1.0; // as the last exchange of marks left it
-  EXPECT_EQ(propagateAnchors(pairs, kind.data(), surface.data(), num_owned, anchored.data()), 5u);
+  EXPECT_EQ(propagateAnchors(pairs, kind.data(), surface.data(), num_owned, 0.0, anchored.data()), 5u);
   const std::vector<double> expected = {1, 1, 1, 1, 1, 0, 0, 0};
   for (std::size_t i = 0; i < num_owned; ++i) EXPECT_EQ(anchored[i], expected[i]) << "particle " << i;
   // a second round finds nothing new; the unanchored groups are flagged
-  EXPECT_EQ(propagateAnchors(pairs, kind.data(), surface.data(), num_owned, anchored.data()), 0u);
+  EXPECT_EQ(propagateAnchors(pairs, kind.data(), surface.data(), num_owned, 0.0, anchored.data()), 0u);
   EXPECT_EQ(flagUnanchored(kind.data(), num_owned, anchored.data(), surface.data()), 3u);
   EXPECT_EQ(surface[5], 1.0);
   EXPECT_EQ(surface[6], 1.0);
@@ -55,7 +55,32 @@ TEST(SurfaceIslands, AnchorsThroughFlaggedParticlesAndAnchoredGhostsOnly) {
   anchored[9] = 1.0;
   std::fill(surface.begin(), surface.end(), 0.0);
   surface[1] = 1.0;
-  EXPECT_EQ(propagateAnchors(pairs, kind.data(), surface.data(), num_owned, anchored.data()), 2u);
+  EXPECT_EQ(propagateAnchors(pairs, kind.data(), surface.data(), num_owned, 0.0, anchored.data()), 2u);
   EXPECT_EQ(anchored[5], 1.0);
   EXPECT_EQ(anchored[7], 0.0);
+}
+
+TEST(SurfaceIslands, WeakPairsDoNotAnchor) {
+  // owned: 0 flagged; 1 next to 0 only through a pair at the edge of the support (-f = 0.01); 2 close
+  // to 1 (-f = 1); 3 close to 0 (-f = 1); ghost 4 anchored, linked weakly to 2
+  const std::size_t num_owned = 4;
+  NeighborList pairs = listOf(num_owned, {{0, 1}, {1, 2}, {0, 3}, {2, 4}});
+  // listOf's order: row 0 {1, 3}, row 1 {0, 2}, row 2 {1, 4}, row 3 {0}
+  pairs.f = {-0.01, -1.0, -0.01, -1.0, -1.0, -0.01, -1.0};
+  const std::vector<std::int64_t> kind(5, kFluid);
+  std::vector<double> surface(5, 0.0), anchored(5, 0.0);
+  surface[0] = 1.0;
+  anchored[4] = 1.0;
+  // every pair links (min_link 0): all four anchored
+  EXPECT_EQ(propagateAnchors(pairs, kind.data(), surface.data(), num_owned, 0.0, anchored.data()), 4u);
+  // only pairs with -f >= 0.5 link: 1 and 2 hang on weak pairs, to 0 and to the ghost
+  std::fill(anchored.begin(), anchored.begin() + num_owned, 0.0);
+  EXPECT_EQ(propagateAnchors(pairs, kind.data(), surface.data(), num_owned, 0.5, anchored.data()), 2u);
+  EXPECT_EQ(anchored[0], 1.0);
+  EXPECT_EQ(anchored[3], 1.0);
+  EXPECT_EQ(anchored[1], 0.0);
+  EXPECT_EQ(anchored[2], 0.0);
+  EXPECT_EQ(flagUnanchored(kind.data(), num_owned, anchored.data(), surface.data()), 2u);
+  EXPECT_EQ(surface[1], 1.0);
+  EXPECT_EQ(surface[2], 1.0);
 }

@@ -150,6 +150,9 @@ struct Config {
   FreeSurfaceMethod free_surface_method = FreeSurfaceMethod::Density;
   double free_surface_threshold = 0.9;
   double free_surface_hysteresis = 0.02; // a flagged particle stays flagged below threshold (1 + this)
+  // fluid pairs closer than this many dx anchor a group to a free-surface particle (anchorIslands); 0:
+  // every pair of the support
+  double free_surface_link_distance = 2.0;
   double shifting_coefficient = 2.0;
   double shifting_max = 0.1;
   double explicit_growth_limit = 10.0;
