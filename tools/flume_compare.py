@@ -1,0 +1,100 @@
+#!/usr/bin/env python3
+"""Several flume runs side by side: the wall force in the numbers of tools/flume_force.py, and the cost.
+
+  /usr/bin/python3 tools/flume_compare.py LABEL=DIR [LABEL=DIR ...] [--window 0.25] [--until T] [--csv F]
+
+For every run: the first time the force passes 1 N, the peak of the force smoothed over --smooth s
+and its time, the largest --window s mean, the plateau (mean over the last --plateau-window s of the
+run), the steps and the wall time of its steps (steps.csv; a step more than 3 times the median of
+its 10 neighbours, a run paused for other work, counts as that median), then the mean force per
+--window s window, one column a run. --until cuts every run at T s, so that a run still in progress
+compares with finished ones over the same time. Made for the time-step and resolution studies of
+docs/validation.md.
+"""
+import argparse
+import csv
+import os
+import statistics
+import sys
+from types import SimpleNamespace
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from flume_case import flume_geometry, wall_force  # noqa: E402
+from flume_sweep import analyse_series  # noqa: E402
+from gisph_h5 import options_of  # noqa: E402
+
+
+def step_cost(directory, until):
+    """Steps to `until` and their wall time [h], paused steps counted at their neighbours' median."""
+    with open(os.path.join(directory, "steps.csv")) as f:
+        rows = [r for r in csv.DictReader(f) if float(r["time"]) <= until + 1e-9]
+    wall = [float(r["wall_seconds"]) for r in rows]
+    total = 0.0
+    for k, w in enumerate(wall):
+        around = wall[max(0, k - 5):k] + wall[k + 1:k + 6]
+        median = statistics.median(around) if around else w
+        total += median if w > 3 * median else w
+    return len(rows), total / 3600.0
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("runs", nargs="+", help="LABEL=DIR")
+    ap.add_argument("--window", type=float, default=0.25, help="width of the mean-force windows [s]")
+    ap.add_argument("--until", type=float, default=None, help="compare up to this time [s] (default: all)")
+    ap.add_argument("--smooth", type=float, default=0.01, help="moving-average window of the peak [s]")
+    ap.add_argument("--plateau-window", type=float, default=0.5, help="the plateau is the mean over the last [s]")
+    ap.add_argument("--csv", help="write the windows here (one row a window, one column a run)")
+    a = ap.parse_args()
+    import h5py
+
+    settings = SimpleNamespace(smooth=a.smooth, plateau_window=a.plateau_window, distinct=1.25)
+    series = []
+    for item in a.runs:
+        label, sep, directory = item.partition("=")
+        if not sep:
+            ap.error(f"{item}: give LABEL=DIR")
+        with h5py.File(os.path.join(directory, "fields.h5"), "r") as f:
+            geom = flume_geometry(options_of(f))
+        t, force = wall_force(directory, geom)
+        if a.until is not None:
+            keep = t <= a.until + 1e-9
+            t, force = t[keep], force[keep]
+        if t.size == 0:
+            ap.error(f"{directory}: no force series (up to --until)")
+        row, _ = analyse_series(t, force, geom["rheology"], geom["angle"], geom["dim"], geom["dx"], settings)
+        steps, hours = step_cost(directory, t[-1])
+        series.append((label, t, force, row, steps, hours))
+    end = min(s[1][-1] for s in series)
+    edges = np.arange(0.0, end + 1e-9, a.window)
+    print(f"{'run':>14} {'to t [s]':>8} {'> 1 N at':>8} {'peak [N] (t)':>15} {'max ' + f'{a.window:g} s':>10} "
+          f"{'plateau':>8} {'steps':>6} {'wall [h]':>8}")
+    for label, t, force, row, steps, hours in series:
+        above = np.flatnonzero(force > 1.0)
+        first = f"{t[above[0]]:.3f}" if above.size else "-"
+        means = [np.mean(force[(t > lo) & (t <= lo + a.window)]) for lo in np.arange(0.0, t[-1] - 1e-9, a.window)]
+        print(f"{label:>14} {t[-1]:8.3f} {first:>8} {row['peak_N']:7.0f} ({row['t_peak']:.3f}) "
+              f"{max(means, default=0.0):10.1f} {row['plateau_N']:8.1f} {steps:6d} {hours:8.3f}")
+    print(f"mean force per {a.window:g} s window [N], up to {end:.3f} s:")
+    print(f"{'window [s]':>12} " + " ".join(f"{s[0]:>14}" for s in series))
+    table = []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        values = []
+        for _, t, force, *_ in series:
+            sel = (t > lo) & (t <= hi)
+            values.append(float(np.mean(force[sel])) if sel.any() else float("nan"))
+        table.append((lo, hi, values))
+        print(f"{lo:5.2f}-{hi:5.2f} " + " ".join(f"{v:14.1f}" for v in values))
+    if a.csv:
+        with open(a.csv, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["t_from", "t_to"] + [s[0] for s in series])
+            for lo, hi, values in table:
+                w.writerow([f"{lo:g}", f"{hi:g}"] + [f"{v:.2f}" for v in values])
+        print(f"wrote {a.csv}")
+
+
+if __name__ == "__main__":
+    main()
