@@ -55,6 +55,8 @@ def main():
         ("option of another rheology", GOOD + ["-rheology", "newtonian", "-yield_stress", "50"], "-yield_stress"),
         ("Picard iterations < 1", GOOD + ["-rheology", "mu_i", "-visc_picard_max_it", "0"], "-visc_picard_max_it"),
         ("negative wall-clock budget", GOOD + ["-wall_time_limit", "-1"], "-wall_time_limit"),
+        ("link distance beyond the support", GOOD + ["-free_surface_link_distance", "5"],
+         "-free_surface_link_distance"),
         ("box outside the domain", replace(GOOD, "-fluid_box_0", "0.5,0.5,1.5,0.9"), "-fluid_box_0"),
         ("box with hi < lo", replace(GOOD, "-fluid_box_0", "0.6,0.2,0.2,0.6"), "-fluid_box_0"),
         ("wall layers outside the domain", GOOD + ["-wall_box_0", "0,0,1,1"], "-wall_box_0"),
