@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Several flume runs side by side: the wall force in the numbers of tools/flume_force.py, and the cost.
 
-  /usr/bin/python3 tools/flume_compare.py LABEL=DIR [LABEL=DIR ...] [--window 0.25] [--until T] [--csv F]
+  /usr/bin/python3 tools/flume_compare.py LABEL=DIR [LABEL=DIR ...] [--window 0.25] [--until T] [--csv F] [--png F]
 
 For every run: the first time the force passes 1 N, the peak of the force smoothed over --smooth s
 and its time, the largest --window s mean, the plateau (mean over the last --plateau-window s of the
@@ -22,7 +22,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from flume_case import flume_geometry, wall_force  # noqa: E402
-from flume_sweep import analyse_series  # noqa: E402
+from flume_sweep import PLATEAU_N, analyse_series, smooth  # noqa: E402
 from gisph_h5 import options_of  # noqa: E402
 
 
@@ -47,6 +47,7 @@ def main():
     ap.add_argument("--smooth", type=float, default=0.01, help="moving-average window of the peak [s]")
     ap.add_argument("--plateau-window", type=float, default=0.5, help="the plateau is the mean over the last [s]")
     ap.add_argument("--csv", help="write the windows here (one row a window, one column a run)")
+    ap.add_argument("--png", help="the forces smoothed over --smooth s, one curve a run")
     a = ap.parse_args()
     import h5py
 
@@ -94,6 +95,22 @@ def main():
             for lo, hi, values in table:
                 w.writerow([f"{lo:g}", f"{hi:g}"] + [f"{v:.2f}" for v in values])
         print(f"wrote {a.csv}")
+    if a.png:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(7, 3.5))
+        for label, t, force, *_ in series:
+            ax.plot(t, smooth(t, force, a.smooth), lw=1.0, label=label)
+        ax.axhline(PLATEAU_N, ls="--", color="k", lw=0.8, label="experiment at 45-50 deg: about 200 N")
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel(f"force on the wall [N], smoothed over {a.smooth:g} s")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(a.png, dpi=120)
+        print(f"wrote {a.png}")
 
 
 if __name__ == "__main__":
