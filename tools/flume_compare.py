@@ -22,7 +22,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from flume_case import flume_geometry, wall_force  # noqa: E402
-from flume_sweep import PLATEAU_N, analyse_series, smooth  # noqa: E402
+from flume_sweep import analyse_series, save_force_plot, smooth  # noqa: E402
 from gisph_h5 import options_of  # noqa: E402
 
 
@@ -96,21 +96,8 @@ def main():
                 w.writerow([f"{lo:g}", f"{hi:g}"] + [f"{v:.2f}" for v in values])
         print(f"wrote {a.csv}")
     if a.png:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(7, 3.5))
-        for label, t, force, *_ in series:
-            ax.plot(t, smooth(t, force, a.smooth), lw=1.0, label=label)
-        ax.axhline(PLATEAU_N, ls="--", color="k", lw=0.8, label="experiment at 45-50 deg: about 200 N")
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel(f"force on the wall [N], smoothed over {a.smooth:g} s")
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(a.png, dpi=120)
-        print(f"wrote {a.png}")
+        curves = [(t, smooth(t, force, a.smooth), dict(lw=1.0, label=label)) for label, t, force, *_ in series]
+        save_force_plot(a.png, curves, f"force on the wall [N], smoothed over {a.smooth:g} s")
 
 
 if __name__ == "__main__":

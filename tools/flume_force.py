@@ -19,7 +19,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from flume_case import flume_geometry, wall_force  # noqa: E402
-from flume_sweep import PLATEAU_N, analyse, smooth  # noqa: E402
+from flume_sweep import PLATEAU_N, analyse, save_force_plot, smooth  # noqa: E402
 from gisph_h5 import options_of  # noqa: E402
 
 
@@ -59,22 +59,10 @@ def main():
         if sel.any():
             print(f"    {lo:5.2f}-{lo + a.window:5.2f} s  {np.mean(force[sel]):7.1f}")
     if a.png:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(7, 3.5))
-        ax.plot(t, force, lw=0.4, color="0.7", label="per step")
-        ax.plot(t, smooth(t, force, a.smooth), lw=1.2, label=f"smoothed over {a.smooth:g} s")
-        ax.axhline(PLATEAU_N, ls="--", color="k", lw=0.8, label="experiment at 45-50 deg: about 200 N")
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel("force on the wall [N]")
-        ax.set_title(f"{geom['dim']}D flume {geom['angle']:g} deg, {geom['rheology']}, dx {geom['dx']:g} m")
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(a.png, dpi=120)
-        print(f"wrote {a.png}")
+        curves = [(t, force, dict(lw=0.4, color="0.7", label="per step")),
+                  (t, smooth(t, force, a.smooth), dict(lw=1.2, label=f"smoothed over {a.smooth:g} s"))]
+        title = f"{geom['dim']}D flume {geom['angle']:g} deg, {geom['rheology']}, dx {geom['dx']:g} m"
+        save_force_plot(a.png, curves, "force on the wall [N]", title)
 
 
 if __name__ == "__main__":

@@ -239,6 +239,27 @@ def main():
     return 0
 
 
+def save_force_plot(png, curves, ylabel, title=None):
+    """One force-time plot with the experiment's 45-50 deg level: curves = [(t, force, plot kwargs)]."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    for t, force, style in curves:
+        ax.plot(t, force, **style)
+    ax.axhline(PLATEAU_N, ls="--", color="k", lw=0.8, label="experiment at 45-50 deg: about 200 N")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(png, dpi=120)
+    print(f"wrote {png}")
+
+
 def plot(png, series, models, angles, tag, window):
     import matplotlib
 
