@@ -22,7 +22,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from flume_case import flume_geometry, wall_force  # noqa: E402
-from flume_sweep import analyse_series, save_force_plot, smooth  # noqa: E402
+from flume_sweep import analyse_series, first_above, save_force_plot, smooth, window_means  # noqa: E402
 from gisph_h5 import options_of  # noqa: E402
 
 
@@ -69,24 +69,19 @@ def main():
         steps, hours = step_cost(directory, t[-1])
         series.append((label, t, force, row, steps, hours))
     end = min(s[1][-1] for s in series)
-    edges = np.arange(0.0, end + 1e-9, a.window)
+    whole = np.floor(end / a.window + 1e-9) * a.window  # the table's windows end by `end`
     print(f"{'run':>14} {'to t [s]':>8} {'> 1 N at':>8} {'peak [N] (t)':>15} {'max ' + f'{a.window:g} s':>10} "
           f"{'plateau':>8} {'steps':>6} {'wall [h]':>8}")
     for label, t, force, row, steps, hours in series:
-        above = np.flatnonzero(force > 1.0)
-        first = f"{t[above[0]]:.3f}" if above.size else "-"
-        means = [np.mean(force[(t > lo) & (t <= lo + a.window)]) for lo in np.arange(0.0, t[-1] - 1e-9, a.window)]
-        print(f"{label:>14} {t[-1]:8.3f} {first:>8} {row['peak_N']:7.0f} ({row['t_peak']:.3f}) "
-              f"{max(means, default=0.0):10.1f} {row['plateau_N']:8.1f} {steps:6d} {hours:8.3f}")
+        first = first_above(t, force)
+        means = [m for _, _, m in window_means(t, force, a.window) if not np.isnan(m)]
+        print(f"{label:>14} {t[-1]:8.3f} {'-' if first is None else f'{first:.3f}':>8} {row['peak_N']:7.0f} "
+              f"({row['t_peak']:.3f}) {max(means, default=0.0):10.1f} {row['plateau_N']:8.1f} {steps:6d} {hours:8.3f}")
     print(f"mean force per {a.window:g} s window [N], up to {end:.3f} s:")
     print(f"{'window [s]':>12} " + " ".join(f"{s[0]:>14}" for s in series))
-    table = []
-    for lo, hi in zip(edges[:-1], edges[1:]):
-        values = []
-        for _, t, force, *_ in series:
-            sel = (t > lo) & (t <= hi)
-            values.append(float(np.mean(force[sel])) if sel.any() else float("nan"))
-        table.append((lo, hi, values))
+    columns = [window_means(t, force, a.window, whole) for _, t, force, *_ in series]
+    table = [(lo, hi, [c[k][2] for c in columns]) for k, (lo, hi, _) in enumerate(columns[0])]
+    for lo, hi, values in table:
         print(f"{lo:5.2f}-{hi:5.2f} " + " ".join(f"{v:14.1f}" for v in values))
     if a.csv:
         with open(a.csv, "w", newline="") as f:

@@ -19,7 +19,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from flume_case import flume_geometry, wall_force  # noqa: E402
-from flume_sweep import PLATEAU_N, analyse, save_force_plot, smooth  # noqa: E402
+from flume_sweep import PLATEAU_N, analyse, first_above, save_force_plot, smooth, window_means  # noqa: E402
 from gisph_h5 import options_of  # noqa: E402
 
 
@@ -43,21 +43,18 @@ def main():
     print(f"{geom['dim']}D flume at {geom['angle']:g} deg, {geom['rheology']}, dx {geom['dx']:g} m, "
           f"run to t = {row['t_reached']:.3f} s; force over the {geom['width']:g} m width")
     print(f"  sand first loads the wall at t = {t[loaded[0]]:.3f} s" if loaded.size else "  the wall is never loaded")
-    # the first load of docs/validation.md's 3D tables: the first step above 1 N (the wall carries a few
-    # millinewtons for some steps before the front arrives)
-    above = np.flatnonzero(force > 1.0)
-    if above.size:
-        print(f"  force first above 1 N at t = {t[above[0]]:.3f} s")
+    first = first_above(t, force)
+    if first is not None:
+        print(f"  force first above 1 N at t = {first:.3f} s")
     print(f"  peak {row['peak_N']:.0f} N at t = {row['t_peak']:.3f} s (smoothed over {a.smooth:g} s; "
           f"raw per-step maximum {row['raw_peak_N']:.0f} N)")
     print(f"  plateau (mean over the last {a.plateau_window:g} s) {row['plateau_N']:.0f} N; peak / plateau "
           f"{row['peak_over_plateau']:.2f}: {'a distinct' if row['distinct_peak'] else 'no distinct'} peak "
           f"(the experiment at 45 and 50 deg: about {PLATEAU_N:.0f} N, no distinct peak)")
     print(f"  mean force per {a.window:g} s window [N]:")
-    for lo in np.arange(0.0, t[-1] - 1e-9, a.window):
-        sel = (t > lo) & (t <= lo + a.window)
-        if sel.any():
-            print(f"    {lo:5.2f}-{lo + a.window:5.2f} s  {np.mean(force[sel]):7.1f}")
+    for lo, hi, mean in window_means(t, force, a.window):
+        if not np.isnan(mean):
+            print(f"    {lo:5.2f}-{hi:5.2f} s  {mean:7.1f}")
     if a.png:
         curves = [(t, force, dict(lw=0.4, color="0.7", label="per step")),
                   (t, smooth(t, force, a.smooth), dict(lw=1.2, label=f"smoothed over {a.smooth:g} s"))]

@@ -100,6 +100,24 @@ def smooth(t, f, window):
     return np.where(width > 0, out, f)
 
 
+def first_above(t, force, level=1.0):
+    """The first time the force exceeds `level` [N] (None: never). 1 N is the first load of
+    docs/validation.md's tables: the wall carries a few millinewtons for some steps before the front."""
+    above = np.flatnonzero(force > level)
+    return float(t[above[0]]) if above.size else None
+
+
+def window_means(t, force, width, end=None):
+    """(lo, hi, mean force) of the windows (lo, lo + width] that start before `end` (default: the last
+    time of the series); the mean is NaN where a window holds no step."""
+    end = t[-1] if end is None else end
+    out = []
+    for lo in np.arange(0.0, end - 1e-9, width):
+        sel = (t > lo) & (t <= lo + width)
+        out.append((float(lo), float(lo + width), float(np.mean(force[sel])) if sel.any() else float("nan")))
+    return out
+
+
 def analyse(d, model, angle, a):
     import h5py
 
