@@ -185,10 +185,10 @@ PetscErrorCode solverOptionsFromOptions(MPI_Comm comm, Config *c) {
                  "group linked to none through such pairs is on the free surface (0: every pair of the "
                  "support) [dx]",
                  &c->free_surface_link_distance));
-    GISPH_INPUT_CHECK(
-        c->free_surface_link_distance >= 0 && c->free_surface_link_distance <= c->support() / c->dx,
-        "-free_surface_link_distance %g: must be in [0, %g] (0 = every pair; the support is %g dx)",
-        c->free_surface_link_distance, c->support() / c->dx, c->support() / c->dx);
+    const double support_in_dx = c->support() / c->dx;
+    GISPH_INPUT_CHECK(c->free_surface_link_distance >= 0 && c->free_surface_link_distance <= support_in_dx,
+                      "-free_surface_link_distance %g: must be in [0, %g] (0 = every pair of the support)",
+                      c->free_surface_link_distance, support_in_dx);
   }
   PetscCall(readReal(
       ctx, "-shifting_coefficient",
