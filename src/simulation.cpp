@@ -661,28 +661,44 @@ PetscErrorCode Simulation::step() {
   PetscCall(PetscLogStagePop());
   // 3-5. halo, neighbours, state
   PetscCall(prepare());
-  // 6. observe (a run that ends here writes its fields and checkpoint)
+  // 6. observe. -wall_time_limit decides after this step's own writes, so the room it keeps covers only
+  // what is still to come: the next step and the final writes (a run that ends writes both)
+  budget_.recordStep(MPI_Wtime() - step_start_wall_);
+  PetscCall(appendStepRecords());
+  PetscCall(writeDue(finished()));
   PetscCall(checkWallClock());
-  PetscCall(observe(finished()));
+  if (out_of_time_) PetscCall(writeDue(true));
+  PetscCall(logProgress(finished()));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::observe(bool at_end) {
+  PetscFunctionBeginUser;
+  PetscCall(appendStepRecords());
+  PetscCall(writeDue(at_end));
+  PetscCall(logProgress(at_end));
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode Simulation::checkWallClock() {
   PetscFunctionBeginUser;
-  budget_.recordStep(MPI_Wtime() - step_start_wall_);
   if (!budget_.limited() || finished()) PetscFunctionReturn(0);
   // every rank's clock and writes differ a little: the run ends when any rank is out of room
   int out = budget_.roomForAnotherStep(MPI_Wtime()) ? 0 : 1;
   PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &out, 1, MPI_INT, MPI_MAX, comm_));
   out_of_time_ = out != 0;
+  if (out_of_time_) {
+    stop_decided_after_ = budget_.elapsed(MPI_Wtime());
+    stop_reserve_ = budget_.reserve();
+  }
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode Simulation::observe(bool force_output) {
+PetscErrorCode Simulation::appendStepRecords() {
   PetscFunctionBeginUser;
+  if (clock_.step == 0) PetscFunctionReturn(0);
   const LogStages &stages = logStages();
   PetscCall(PetscLogStagePush(stages.output));
-  const double eps = kTimeTolerance * config_.dt;
   StepRow row;
   row.step = clock_.step;
   row.time = clock_.time;
@@ -696,9 +712,9 @@ PetscErrorCode Simulation::observe(bool force_output) {
   for (int a = 0; a < 3; ++a) row.contact_force[a] = contact_force_[a];
   row.visc_its = static_cast<int>(visc_report_.iterations);
   row.ppe_its = static_cast<int>(ppe_report_.iterations);
-  row.wall_seconds = clock_.step > 0 ? MPI_Wtime() - step_start_wall_ : 0.0;
-  if (clock_.step > 0) PetscCall(output_->appendStepRow(row));
-  if (clock_.step > 0 && probes_->size() > 0) {
+  row.wall_seconds = MPI_Wtime() - step_start_wall_;
+  PetscCall(output_->appendStepRow(row));
+  if (probes_->size() > 0) {
     IsphContext ctx;
     ctx.config = &config_;
     ctx.store = &store_;
@@ -709,24 +725,42 @@ PetscErrorCode Simulation::observe(bool force_output) {
     structurePressureForces(ctx, wall_kernel_sum_, probes_->size(), &forces);
     PetscCall(probes_->append(clock_.time, forces));
   }
-  if (clock_.time >= clock_.next_output - eps || force_output) {
+  PetscCall(PetscLogStagePop());
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::writeDue(bool at_end) {
+  PetscFunctionBeginUser;
+  const LogStages &stages = logStages();
+  PetscCall(PetscLogStagePush(stages.output));
+  const double eps = kTimeTolerance * config_.dt;
+  const bool fields_due = clock_.time >= clock_.next_output - eps;
+  if (fields_due || (at_end && fields_step_ != clock_.step)) {
     const double start = MPI_Wtime();
     PetscCall(writeFieldsWithMeanWallForce());
+    fields_step_ = clock_.step;
     budget_.recordOutput(MPI_Wtime() - start);
     if (config_.output_interval > 0)
       while (clock_.next_output <= clock_.time + eps) clock_.next_output += config_.output_interval;
   }
   const bool checkpoint_due = config_.checkpoint_interval > 0 && clock_.time >= clock_.next_checkpoint - eps;
-  if (checkpoint_due || (force_output && clock_.step > 0)) {
+  if (checkpoint_due || (at_end && clock_.step > 0 && checkpoint_step_ != clock_.step)) {
     if (checkpoint_due)
       while (clock_.next_checkpoint <= clock_.time + eps)
         clock_.next_checkpoint += config_.checkpoint_interval;
     const double start = MPI_Wtime();
     PetscCall(writeCheckpoint(comm_, config_.output_dir + "/checkpoint.h5", config_, store_, *domain_, clock_,
                               output_->history()));
+    checkpoint_step_ = clock_.step;
     budget_.recordCheckpoint(MPI_Wtime() - start);
   }
-  if (clock_.step > 0 && (clock_.step % config_.log_interval == 0 || force_output)) {
+  PetscCall(PetscLogStagePop());
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::logProgress(bool at_end) {
+  PetscFunctionBeginUser;
+  if (clock_.step > 0 && (clock_.step % config_.log_interval == 0 || at_end)) {
     const double now = MPI_Wtime();
     const double per_step =
         (now - interval_start_wall_) / std::max<std::int64_t>(1, clock_.step - interval_start_step_);
@@ -744,7 +778,6 @@ PetscErrorCode Simulation::observe(bool force_output) {
     }
     PetscCall(PetscPrintf(comm_, "%s\n", formatProgress(p).c_str()));
   }
-  PetscCall(PetscLogStagePop());
   PetscFunctionReturn(0);
 }
 
@@ -769,10 +802,12 @@ PetscErrorCode Simulation::run() {
   if (out_of_time_) {
     PetscCall(
         PetscPrintf(comm_,
-                    "stopped by -wall_time_limit %g s after %.2f s: step %lld, t %.6g of %g s; fields in "
+                    "stopped by -wall_time_limit %g s after %.2f s (decided after %.2f s, keeping %.2f s for "
+                    "another step and the final writes): step %lld, t %.6g of %g s; fields in "
                     "%s/fields.xmf; continue with the same options and -restart %s/checkpoint.h5\n",
-                    budget_.limit(), budget_.elapsed(MPI_Wtime()), static_cast<long long>(clock_.step),
-                    clock_.time, config_.t_end, config_.output_dir.c_str(), config_.output_dir.c_str()));
+                    budget_.limit(), budget_.elapsed(MPI_Wtime()), stop_decided_after_, stop_reserve_,
+                    static_cast<long long>(clock_.step), clock_.time, config_.t_end,
+                    config_.output_dir.c_str(), config_.output_dir.c_str()));
     PetscFunctionReturn(0);
   }
   PetscCall(PetscPrintf(comm_,

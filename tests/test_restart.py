@@ -125,16 +125,23 @@ def wall_time_limit_chunks():
     start = time.monotonic()
     proc = lib.run(scene + ["-t_end", "40", "-output_dir", cut, "-wall_time_limit", str(limit)], ranks=2)
     outside = time.monotonic() - start
-    found = re.search(r"stopped by -wall_time_limit \S+ s after ([0-9.]+) s: step (\d+), t ([0-9.e+-]+)", proc.stdout)
+    found = re.search(r"stopped by -wall_time_limit \S+ s after ([0-9.]+) s \(decided after ([0-9.]+) s, keeping "
+                      r"([0-9.]+) s .*\): step (\d+), t ([0-9.e+-]+)", proc.stdout)
     results = [("-wall_time_limit 2: the run says it stopped by the limit, exit 0", found is not None)]
     if not found:
         print(proc.stdout[-2000:])
         return results
-    inside, step, t_cut = float(found.group(1)), int(found.group(2)), float(found.group(3))
+    inside, decided, kept = (float(found.group(k)) for k in (1, 2, 3))
+    step, t_cut = int(found.group(4)), float(found.group(5))
     rows = lib.steps_csv(cut)
     last = lib.read_step(cut)
-    results.append((f"the run ended within its budget: {inside:.1f} s of {limit} s by its own clock, {outside:.1f} s "
-                    "with mpirun's start and end (<= limit + 3 s)", inside <= limit and outside <= limit + 3.0))
+    # The rule keeps about 0.15 s here (twice a step and the writes): a run that ignored the limit would go on
+    # for tens of seconds, one that kept far too much would stop early. The second of slack either side is
+    # for the shared machine: a hiccup in the last step or the final writes is not the rule's fault (CI once
+    # took 2.4 s).
+    results.append((f"the run ended within 1 s of its {limit} s budget by its own clock: after {inside:.2f} s "
+                    f"(decided after {decided:.2f} s, keeping {kept:.2f} s); {outside:.1f} s with mpirun's start "
+                    "and end (<= limit + 4 s)", limit - 1.0 <= inside <= limit + 1.0 and outside <= limit + 4.0))
     results.append((f"cut at step {step} (t {t_cut:g} of 40 s): steps.csv ends there and the last step file is it",
                     int(rows[-1]["step"]) == step and last["attrs"]["step"] == step and 0 < t_cut < 40))
     # the next chunk, to a t_end a few steps on, against one straight run to the same time

@@ -84,8 +84,13 @@ private:
   PetscErrorCode initialPressure();
   PetscErrorCode pressureSolve(const IsphContext &ctx, double dt, PetscInt nlocal);
   double chooseDt() const;
-  PetscErrorCode observe(bool force_output);
-  // Records the step's time and decides, on all ranks together, whether -wall_time_limit ends the run.
+  // The step's records, writes and progress line; at_end writes the fields and the checkpoint whether due
+  // or not (once: a step that already wrote them does not write them again).
+  PetscErrorCode observe(bool at_end);
+  PetscErrorCode appendStepRecords(); // steps.csv row and probes/<name>.csv
+  PetscErrorCode writeDue(bool at_end);
+  PetscErrorCode logProgress(bool at_end);
+  // Decides, on all ranks together, whether -wall_time_limit ends the run after this step.
   PetscErrorCode checkWallClock();
   // Writes the step's fields; the wall_force field becomes the mean force since the last output.
   PetscErrorCode writeFieldsWithMeanWallForce();
@@ -139,7 +144,9 @@ private:
   std::int64_t interval_start_step_ = 0;
   double step_start_wall_ = 0.0;
   WallClockBudget budget_;
-  bool out_of_time_ = false; // -wall_time_limit ends the run after this step
+  bool out_of_time_ = false;                             // -wall_time_limit ends the run after this step
+  std::int64_t fields_step_ = -1, checkpoint_step_ = -1; // the steps last written
+  double stop_decided_after_ = 0.0, stop_reserve_ = 0.0; // for the -wall_time_limit message
 };
 
 } // namespace granular_isph

@@ -4,6 +4,7 @@
 // next job continues with -restart) instead of being killed mid-step, losing everything since its
 // last checkpoint. Like GROMACS's -maxh.
 //
+// The caller decides after the step's own regular writes, so the room covers only what is to come.
 // The room kept in hand is twice the slowest of the last kWindow steps (a step may be slower than any
 // recent one: a dt retry redoes it at half the dt) plus what the last field output and the last
 // checkpoint took to write; before the first checkpoint, twice the output's time (a checkpoint holds
