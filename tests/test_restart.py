@@ -2,8 +2,9 @@
 repartitioning active; steps.csv and the XDMF history carry on across the restart; a restart on a
 different rank count repartitions and still gives the same particles; an ISPH run with a force probe
 continues bit for bit, its probes/<name>.csv included, when every step builds its own preconditioners,
-and to solver tolerance with the default preconditioner reuse; a run cut by -wall_time_limit ends inside
-its budget with its fields and checkpoint written and continues from it bit for bit."""
+and to solver tolerance with the default preconditioner reuse; a run cut by -wall_time_limit ends near its
+budget (within the second a shared machine needs) with its fields and checkpoint written and continues
+from it bit for bit."""
 import os
 import re
 import sys
@@ -116,7 +117,7 @@ def main():
 
 
 def wall_time_limit_chunks():
-    """A run cut by -wall_time_limit ends inside its budget with exit 0, its last step's fields and a
+    """A run cut by -wall_time_limit ends near its budget with exit 0, its last step's fields and a
     checkpoint written, and continues from it bit for bit: the chunks of a batch job with a time limit."""
     limit = 2.0
     # 10,000 steps: tens of seconds on any machine, so the limit must cut the run
