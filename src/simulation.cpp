@@ -137,7 +137,7 @@ PetscErrorCode Simulation::setUp() {
                           "(docs/stability.md): the step may go unstable; -cfl > 0 keeps dt below "
                           "sqrt(dx / |g|)\n",
                           config_.dt, 1.5 * bodyForceDtLimit(config_)));
-  if (!restarting) PetscCall(observe(false));
+  if (!restarting) PetscCall(writeDue(false)); // the fields at t = 0
   interval_start_wall_ = MPI_Wtime();
   interval_start_step_ = clock_.step;
   PetscFunctionReturn(0);
@@ -669,14 +669,6 @@ PetscErrorCode Simulation::step() {
   PetscCall(checkWallClock());
   if (out_of_time_) PetscCall(writeDue(true));
   PetscCall(logProgress(finished()));
-  PetscFunctionReturn(0);
-}
-
-PetscErrorCode Simulation::observe(bool at_end) {
-  PetscFunctionBeginUser;
-  PetscCall(appendStepRecords());
-  PetscCall(writeDue(at_end));
-  PetscCall(logProgress(at_end));
   PetscFunctionReturn(0);
 }
 

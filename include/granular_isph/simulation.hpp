@@ -84,10 +84,10 @@ private:
   PetscErrorCode initialPressure();
   PetscErrorCode pressureSolve(const IsphContext &ctx, double dt, PetscInt nlocal);
   double chooseDt() const;
-  // The step's records, writes and progress line; at_end writes the fields and the checkpoint whether due
-  // or not (once: a step that already wrote them does not write them again).
-  PetscErrorCode observe(bool at_end);
+  // Step 6, observe, in three parts: the step's records, its writes and its progress line.
   PetscErrorCode appendStepRecords(); // steps.csv row and probes/<name>.csv
+  // The fields and the checkpoint when due; at_end writes both whether due or not (once: a step that
+  // already wrote them does not write them again).
   PetscErrorCode writeDue(bool at_end);
   PetscErrorCode logProgress(bool at_end);
   // Decides, on all ranks together, whether -wall_time_limit ends the run after this step.
