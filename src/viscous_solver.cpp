@@ -152,6 +152,7 @@ void viscousWallForces(const IsphContext &ctx, double *force) {
   const NeighborList &p = *ctx.pairs;
   const ParticleStore &s = *ctx.store;
   const double *x = s.real(ctx.f->position), *vs = s.real(ctx.f->velocity_star);
+  const double *v = s.real(ctx.f->velocity);
   const double *normal = s.real(ctx.f->wall_normal), *depth = s.real(ctx.f->wall_depth);
   const double *mass = s.real(ctx.f->mass);
   for (std::size_t i : ctx.fluid)
@@ -161,9 +162,11 @@ void viscousWallForces(const IsphContext &ctx, double *force) {
       double xij[3];
       const double a = ctx.pairNu(i, j) * ctx.laplacianWeight(e, ctx.pair(i, j, xij));
       const double beta = noSlipFactor(&x[3 * i], &x[3 * j], &normal[3 * j], depth[j], c.wall_beta_max, c.dx);
-      // the reaction of the wall term m_i a beta (I - n n)(v_j - v*_i) of particle i's momentum balance
+      // the reaction of the wall term m_i a beta (I - n n)(v_j - v*_i) of particle i's momentum balance;
+      // v_j is the wall's own velocity, as in the matrix: a ghost wall's velocity_star is the halo's
+      // copy of v_w + dt g (removeOldPressureGradient), not the wall velocity
       double rel[3], rel_t[3];
-      for (int d = 0; d < 3; ++d) rel[d] = vs[3 * i + d] - vs[3 * j + d];
+      for (int d = 0; d < 3; ++d) rel[d] = vs[3 * i + d] - v[3 * j + d];
       tangentialPart(&normal[3 * j], rel, rel_t);
       for (int d = 0; d < c.dim; ++d) force[3 * j + d] += mass[i] * a * beta * rel_t[d];
     }

@@ -50,11 +50,18 @@ def main():
     outs = {}
     for ranks in (2, 1):
         outs[ranks] = lib.scratch(f"poiseuille_np{ranks}")
-        lib.run(["-options_file", CASE, "-output_dir", outs[ranks]], ranks=ranks)
+        lib.run(["-options_file", CASE, "-output_dir", outs[ranks], "-output_wall_force", "true"], ranks=ranks)
     e = pc.errors(outs[2], steady=True)
     results.append((f"steady (t = {e['time']:.3f} s = {e['time'] / TAU1:.1f} tau_1): centre error "
                     f"{100 * e['centre_error']:.2f} % <= 1 %", e["centre_error"] <= 0.01))
     results.append((f"steady: L2 error {100 * e['l2_error']:.2f} % <= 1 %", e["l2_error"] <= 0.01))
+    # the walls' viscous force (output wall_force) carries the body force less the walls' pressure share
+    # (measured 0.979: the hydrostatic wall pressure's tangential push, docs/theory.md 8.3), the same in
+    # every slice of the periodic channel (ghost walls once used a stale velocity: 0.953, spread 0.18)
+    results.append((f"steady: wall friction {e['wall_friction_ratio']:.4f} of the body force, within 3 %",
+                    abs(e["wall_friction_ratio"] - 1) <= 0.03))
+    results.append((f"steady: wall friction the same in every slice along the channel (spread "
+                    f"{e['wall_friction_spread']:.1e} <= 1e-6)", e["wall_friction_spread"] <= 1e-6))
     a, b = lib.read_step(outs[1]), lib.read_step(outs[2])
     diff = np.max(np.abs(a["velocity"] - b["velocity"])) / UMAX
     limit = 100 * RTOL  # to solver tolerance: the difference scales with rtol (9.5e-10 at 1e-10, 1.6e-8 at 1e-8)

@@ -47,6 +47,24 @@ def profile_errors(t, u, exact, centre, umax):
     }
 
 
+def wall_friction(opts, g, axis):
+    """With -output_wall_force: the walls' viscous force along the flow over the body force on the fluid
+    (rho F V, steady flow: 1 less the share the walls take through the pressure), and the spread of that
+    force over the wall's slices across the flow, (max - min) / mean (periodic flow is the same in every
+    slice); {} without the field."""
+    if "wall_force" not in g:
+        return {}
+    wall = g["kind"] != 0
+    dx, dim = float(opts["-dx"]), int(opts["-dim"])
+    body = float(opts["-rho"]) * float(opts["-gravity"].split(",")[axis]) * np.count_nonzero(~wall) * dx**dim
+    force = g["wall_force"][wall, axis]
+    slices = np.floor(g["position"][wall, axis] / dx).astype(int)
+    per_slice = np.bincount(slices - slices.min(), weights=force)
+    per_slice = per_slice[np.bincount(slices - slices.min()) > 0]
+    return {"wall_friction_ratio": float(force.sum() / body),
+            "wall_friction_spread": float((per_slice.max() - per_slice.min()) / per_slice.mean())}
+
+
 def errors(output_dir, width=None, step=None, steady=False):
     opts, g, t = read_step(output_dir, step)
     fluid = g["kind"] == 0
@@ -63,6 +81,7 @@ def errors(output_dir, width=None, step=None, steady=False):
     centre = np.abs(y - width / 2) < 0.51 * dx  # the two layers next to the centre line
     return {
         **profile_errors(t, u, exact, centre, umax),
+        **wall_friction(opts, g, 0),
         "particles": int(fluid.sum()),
     }
 
@@ -102,6 +121,7 @@ def pipe_errors(output_dir, step=None, steady=False):
         "flow_rate_analytic": float(q_exact),
         "flow_rate_error": float(q / q_exact - 1),
         "cross_flow_max": float(np.max(np.abs(v[:, cross])) / umax),
+        **wall_friction(opts, g, axis),
         "particles": int(fluid.sum()),
     }
 
