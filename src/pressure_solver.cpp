@@ -27,6 +27,16 @@ double dot3(const double *a, const double *b) {
   return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 
+// p_w - p_i of fluid particle i and wall particle w, x_iw = x_i - x_w (docs/theory.md 9.2)
+double wallPressureDifference(const IsphContext &ctx, std::size_t i, std::size_t w, const double *x_iw) {
+  const Config &c = *ctx.config;
+  if (ctx.wall_tangent_gradient.empty()) return -c.rho * dot3(c.gravity.data(), x_iw);
+  const double *n = ctx.store->real(ctx.f->wall_normal) + 3 * w;
+  const double *G = &ctx.wall_tangent_gradient[3 * i];
+  const double n_x = dot3(n, x_iw);
+  return -c.rho * dot3(c.gravity.data(), n) * n_x - (dot3(G, x_iw) - dot3(G, n) * n_x);
+}
+
 } // namespace
 
 void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, RowBuffer *rows,
@@ -58,6 +68,7 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
   const std::int64_t *kind = s.integer(ctx.f->kind);
   const int *neighbour = p.j.data();
   const double laplacian_scale = ctx.laplacian_scale, eta2 = ctx.eta2;
+  const bool hydrostatic_walls = ctx.wall_tangent_gradient.empty();
   for (std::size_t k = 0; k < ctx.fluid.size(); ++k) {
     const std::size_t i = ctx.fluid[k];
     double diag = 0.0, div = 0.0, surface_term = 0.0, wall_term = 0.0, b[3] = {0, 0, 0};
@@ -108,9 +119,16 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
     for (std::size_t q = 0; q < terms.size(); ++q) {
       const PairTerms &t = terms[q];
       const double cij = morris_row ? t.cij : t.corrected;
-      // wall pairs: p_w - p_i = rho0 g . (x_w - x_i) = -rho0 g . x_ij, known
+      // wall pairs: p_w - p_i is known, by default rho0 g . (x_w - x_i) = -rho0 g . x_ij (written out
+      // here so that the default's rounding stays that of the runs made before -wall_pressure)
       if (t.kind == Neighbour::Wall) {
-        wall_term -= cij * rho0 * dot3(c.gravity.data(), t.xij);
+        if (hydrostatic_walls)
+          wall_term -= cij * rho0 * dot3(c.gravity.data(), t.xij);
+        else
+          wall_term +=
+              cij *
+              wallPressureDifference(
+                  ctx, i, static_cast<std::size_t>(neighbour[begin + static_cast<std::int64_t>(q)]), t.xij);
         continue;
       }
       diag += cij;
@@ -243,7 +261,7 @@ void pressureGradient(const IsphContext &ctx, std::size_t i, const double *field
     for (int a = 0; a < 3; ++a) xij[a] = x[3 * i + a] - x[3 * j + a];
     const bool fluid = kind[j] == kFluid;
     wall = wall || !fluid;
-    const double dp = fluid ? field[j] - field[i] : -c.rho * dot3(c.gravity.data(), xij);
+    const double dp = fluid ? field[j] - field[i] : wallPressureDifference(ctx, i, j, xij);
     for (int a = 0; a < 3; ++a) sum[a] += dp * F[e] * xij[a];
   }
   correctedKernelGradient(Li, ctx.volume, sum, grad);
@@ -270,11 +288,25 @@ void oldPressureGradient(IsphContext *ctx) {
   const double *pressure = ctx->store->real(ctx->f->pressure);
   ctx->old_pressure_gradient.assign(3 * ctx->fluid.size(), 0.0);
   ctx->wall_neighbour.assign(ctx->fluid.size(), 0);
-  for (std::size_t k = 0; k < ctx->fluid.size(); ++k) {
-    bool wall = false;
-    pressureGradient(*ctx, ctx->fluid[k], pressure, &ctx->old_pressure_gradient[3 * k], &wall);
-    ctx->wall_neighbour[k] = wall;
-  }
+  ctx->wall_tangent_gradient.clear();
+  const auto gradients = [&] {
+    for (std::size_t k = 0; k < ctx->fluid.size(); ++k) {
+      bool wall = false;
+      pressureGradient(*ctx, ctx->fluid[k], pressure, &ctx->old_pressure_gradient[3 * k], &wall);
+      ctx->wall_neighbour[k] = wall;
+    }
+  };
+  gradients();
+  if (ctx->config->wall_pressure != WallPressure::TangentExtrapolated) return;
+  // The tangential wall pressure comes from the gradient it helps to compute: one fixed-point pass
+  // from the hydrostatic rule's gradient (a second and a fourth pass changed the 2D Poiseuille wall
+  // friction by 0.1 %). Then p^n's gradient again with it, for the predictor; the PPE and the
+  // correction use the same tangential part (lagged at p^n).
+  ctx->wall_tangent_gradient.assign(3 * ctx->store->numLocal(), 0.0);
+  for (std::size_t k = 0; k < ctx->fluid.size(); ++k)
+    for (int a = 0; a < 3; ++a)
+      ctx->wall_tangent_gradient[3 * ctx->fluid[k] + a] = ctx->old_pressure_gradient[3 * k + a];
+  gradients();
 }
 
 void correctVelocity(const IsphContext &ctx, double dt) {

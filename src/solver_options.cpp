@@ -11,6 +11,7 @@ const char *const scheme_names[] = {"implicit", "explicit", nullptr};
 const char *const slip_names[] = {"no_slip", "free_slip", nullptr};
 const char *const surface_names[] = {"density", "div_r", "none", nullptr};
 const char *const laplacian_names[] = {"consistent", "morris", nullptr};
+const char *const wall_pressure_names[] = {"hydrostatic", "tangent_extrapolated", nullptr};
 const char *const block_pc_names[] = {"ssor", "jacobi", nullptr};
 const char *const visc_guess_names[] = {"last_increment", "velocity", nullptr};
 const char *const pc_matrix_names[] = {"full", "nearest", nullptr};
@@ -108,6 +109,13 @@ PetscErrorCode solverOptionsFromOptions(MPI_Comm comm, Config *c) {
                        "PPE Laplacian: consistent (Morris with its first-order error removed) or morris",
                        laplacian_names, &laplacian));
   c->ppe_laplacian = static_cast<PpeLaplacian>(laplacian);
+  int wall_pressure = static_cast<int>(c->wall_pressure);
+  PetscCall(readChoice(ctx, "-wall_pressure",
+                       "pressure of a wall particle in a fluid particle's sums: hydrostatic (p_i + rho0 g . "
+                       "(x_w - x_i)) or tangent_extrapolated (the normal part of that, the tangential part "
+                       "from the particle's own pressure gradient; docs/theory.md 9.2)",
+                       wall_pressure_names, &wall_pressure));
+  c->wall_pressure = static_cast<WallPressure>(wall_pressure);
   PetscCall(
       readReal(ctx, "-correction_min_conditioning",
                "experimental: the kernel-gradient correction is applied where the smallest over the largest "

@@ -5,7 +5,7 @@ wall at x > W a solid block of structure particles whose force probe must give r
  - force per metre on the bottom within 1 % of rho g H W, on each side wall within 2 % of rho g H^2/2
    (wall pressures of the first wall layer, taken to the wall face hydrostatically);
  - maximum speed <= 1e-4 sqrt(g H) after settling (t = 2 s, 200 steps), and still after ten times as
-   many steps (t = 20 s)."""
+   many steps (t = 20 s); the 2D checks at 2 s also with -wall_pressure tangent_extrapolated."""
 import os
 import sys
 
@@ -92,6 +92,11 @@ def main():
              "-log_interval", "500"], ranks=2, timeout=900)
     check(lib.read_step(out, "000200"), "t = 2 s (200 steps)", results)
     check(lib.read_step(out), "t = 20 s (2000 steps)", results)
+    # the tangential wall pressure from the fluid's own gradient equals the hydrostatic one at rest
+    out = lib.scratch("hydrostatic2d_tangent")
+    lib.run(["-options_file", CASE, "-output_dir", out, "-log_interval", "500", "-wall_pressure",
+             "tangent_extrapolated"], ranks=2, timeout=900)
+    check(lib.read_step(out), "-wall_pressure tangent_extrapolated, t = 2 s (200 steps)", results)
     return lib.report(results)
 
 

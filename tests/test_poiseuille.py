@@ -1,6 +1,8 @@
 """2D plane Poiseuille flow (seed parameters: rho 1000, nu 0.1 m2/s, width 0.13 m, F = 1000/0.6/rho,
 26 particles across) against the analytic solution:
- - steady: centre-line error <= 1 % and L2 error <= 1 % of u_max;
+ - steady: centre-line error <= 1 % and L2 error <= 1 % of u_max; the walls' viscous force within 3 % of
+   the body force and the same in every slice along the channel; with -wall_pressure tangent_extrapolated
+   within 1 %;
  - start-up: |u - u_series| <= 1 % of u_max at y/L = 0.1, 0.25, 0.5 at the tabulated times of
    benchmarks.md section 1.2 (t / tau_1 = 0.222 ... 9.87), with dt = tau_1 / 100;
  - the series itself reproduces the tabulated u/v0 of benchmarks.md to 1e-4;
@@ -62,6 +64,15 @@ def main():
                     abs(e["wall_friction_ratio"] - 1) <= 0.03))
     results.append((f"steady: wall friction the same in every slice along the channel (spread "
                     f"{e['wall_friction_spread']:.1e} <= 1e-6)", e["wall_friction_spread"] <= 1e-6))
+    # -wall_pressure tangent_extrapolated: the walls no longer take a share through the pressure (measured
+    # 0.995 of the body force; the profile a little faster, L2 0.20 % against 0.06 %)
+    out = lib.scratch("poiseuille_tangent_extrapolated")
+    lib.run(["-options_file", CASE, "-output_dir", out, "-output_wall_force", "true", "-wall_pressure",
+             "tangent_extrapolated"], ranks=2)
+    t = pc.errors(out, steady=True)
+    results.append((f"-wall_pressure tangent_extrapolated: wall friction {t['wall_friction_ratio']:.4f} of the body "
+                    f"force, within 1 %; L2 error {100 * t['l2_error']:.2f} % <= 1 %",
+                    abs(t["wall_friction_ratio"] - 1) <= 0.01 and t["l2_error"] <= 0.01))
     a, b = lib.read_step(outs[1]), lib.read_step(outs[2])
     diff = np.max(np.abs(a["velocity"] - b["velocity"])) / UMAX
     limit = 100 * RTOL  # to solver tolerance: the difference scales with rtol (9.5e-10 at 1e-10, 1.6e-8 at 1e-8)

@@ -23,6 +23,10 @@ enum class ViscosityScheme { Implicit, Explicit };
 enum class WallSlip { NoSlip, FreeSlip };
 enum class FreeSurfaceMethod { Density, DivR, None };
 enum class PpeLaplacian { Consistent, Morris };
+// The pressure a wall particle w carries in the sums of fluid particle i (docs/theory.md 9.2):
+// p_i + rho0 g . (x_w - x_i) (Hydrostatic), or the normal part of that plus the wall-tangential part of
+// i's own pressure gradient, (I - n n) grad p_i . (x_w - x_i) (TangentExtrapolated).
+enum class WallPressure { Hydrostatic, TangentExtrapolated };
 // Matrix BoomerAMG (or any PC) is built from: the system matrix itself, or its nearest-pair surrogate
 // (linear_system.hpp, nearestPairMatrix).
 enum class PcMatrix { Full, Nearest };
@@ -128,6 +132,7 @@ struct Config {
   double ppe_density_relaxation = 0.0;
   double ppe_mean_pressure = 0.0; // [Pa] mean pressure of a closed domain
   PpeLaplacian ppe_laplacian = PpeLaplacian::Consistent;
+  WallPressure wall_pressure = WallPressure::Hydrostatic;
   // gradient correction only where the moment matrix's eigenvalue ratio reaches this (0: where it is
   // invertible; docs/theory.md 3)
   double correction_min_conditioning = 0.0;

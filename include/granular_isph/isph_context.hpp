@@ -29,6 +29,10 @@ struct IsphContext {
   // wall guards scan only those rows' pairs. Empty: every row is scanned.
   std::vector<char> wall_neighbour;
   bool mayTouchWall(std::size_t row) const { return wall_neighbour.empty() || wall_neighbour[row]; }
+  // -wall_pressure tangent_extrapolated: per local particle (3 each), the gradient whose wall-tangential
+  // part the wall pairs of a fluid particle carry (oldPressureGradient fills the fluid's). Empty: the
+  // hydrostatic rule.
+  std::vector<double> wall_tangent_gradient;
   double volume = 0.0;          // dx^dim
   double eta2 = 0.0;            // (0.01 h)^2, guards r -> 0 in the Laplacian
   double laplacian_scale = 1.0; // makes the Morris Laplacian exact for |x|^2 on a full lattice
