@@ -301,11 +301,19 @@ void oldPressureGradient(IsphContext *ctx) {
   // The tangential wall pressure comes from the gradient it helps to compute: one fixed-point pass
   // from the hydrostatic rule's gradient (a second and a fourth pass changed the 2D Poiseuille wall
   // friction by 0.1 %). Then p^n's gradient again with it, for the predictor; the PPE and the
-  // correction use the same tangential part (lagged at p^n).
+  // correction use the same tangential part (lagged at p^n). Free-surface particles keep rho0 g, the
+  // hydrostatic rule: a front's tip has a few neighbours and a gradient of little meaning, and carried
+  // onto the walls it fed itself (the column collapse's tip on the bed, 3 neighbours, threw itself
+  // at 46 m/s at step 410).
+  const Config &c = *ctx->config;
+  const double *surface = ctx->store->real(ctx->f->free_surface);
   ctx->wall_tangent_gradient.assign(3 * ctx->store->numLocal(), 0.0);
-  for (std::size_t k = 0; k < ctx->fluid.size(); ++k)
+  for (std::size_t k = 0; k < ctx->fluid.size(); ++k) {
+    const std::size_t i = ctx->fluid[k];
     for (int a = 0; a < 3; ++a)
-      ctx->wall_tangent_gradient[3 * ctx->fluid[k] + a] = ctx->old_pressure_gradient[3 * k + a];
+      ctx->wall_tangent_gradient[3 * i + a] =
+          surface[i] > 0.5 ? c.rho * c.gravity[a] : ctx->old_pressure_gradient[3 * k + a];
+  }
   gradients();
 }
 
