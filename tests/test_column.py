@@ -12,7 +12,9 @@ open end of the domain: a known defect, input/column_collapse_2d.opts), and the 
 (Lf - Li) / Li = 1.2 a (measured +5.5 %; +13 % with the harmonic pair viscosity; the runout moves by
 several per cent with changes at solver tolerance, docs/stability.md). What the slope is
 against atan(mu_s) is printed, not asserted: the flank stands at about 25.5 deg, not 30 deg
-(docs/stability.md, "Granular column: deposit slope")."""
+(docs/stability.md, "Granular column: deposit slope"). The same collapse with -wall_pressure
+tangent_extrapolated runs to the end, comes to rest and stays within 10 % of Lube's runout (measured
++7.4 %)."""
 import math
 import os
 import sys
@@ -49,6 +51,16 @@ def main():
     ]
     print(f"height {r['height_end']:.4f} m (Lube: the initial 0.1 m for a < 1.15); sprayed particles reach "
           f"{r['runout_spray_end']:.3f} m")
+    # -wall_pressure tangent_extrapolated: the front's tip on the bed once extrapolated its own gradient onto
+    # the bed and ran away at step 410 (free-surface particles now keep the hydrostatic rule)
+    out = lib.scratch("column_tangent")
+    lib.run(["-options_file", CASE, "-t_end", repr(T_STOP + DRIFT_TIME), "-output_dir", out, "-log_interval", "100000",
+             "-wall_pressure", "tangent_extrapolated"], ranks=2)
+    t = cd.summarise(out, T_STOP, DRIFT_TIME)
+    results.append((f"-wall_pressure tangent_extrapolated: runs to {t['t_end']:.2f} s, at rest (99th percentile speed "
+                    f"{t['p99_speed_after_stop']:.2e} m/s <= 1.5e-3), runout {t['runout_end']:.3f} m "
+                    f"({100 * (t['runout_end'] / t['runout_lube'] - 1):+.1f} % of Lube's, |.| <= 10 %)",
+                    t["p99_speed_after_stop"] <= 1.5e-3 and abs(t["runout_end"] / t["runout_lube"] - 1) <= 0.10))
     return lib.report(results)
 
 
