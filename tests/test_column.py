@@ -28,11 +28,16 @@ CASE = os.path.join(lib.INPUT_DIR, "column_collapse_2d.opts")
 T_STOP, DRIFT_TIME, MU_S = 2.0, 1.0, 0.57735
 
 
+def collapse(name, *extra):
+    """The summary of tools/column_deposit.py for the case run to T_STOP + DRIFT_TIME with extra options."""
+    out = lib.scratch(name)
+    lib.run(["-options_file", CASE, "-t_end", repr(T_STOP + DRIFT_TIME), "-output_dir", out, "-log_interval", "100000",
+             *extra], ranks=2)
+    return cd.summarise(out, T_STOP, DRIFT_TIME)
+
+
 def main():
-    out = lib.scratch("column")
-    lib.run(["-options_file", CASE, "-t_end", repr(T_STOP + DRIFT_TIME), "-output_dir", out, "-log_interval", "100000"],
-            ranks=2)
-    r = cd.summarise(out, T_STOP, DRIFT_TIME)
+    r = collapse("column")
     repose = math.degrees(math.atan(MU_S))
     results = [
         (f"at rest after {r['t_stop']:.2f} s: 99th percentile speed {r['p99_speed_after_stop']:.2e} m/s <= 1.5e-3",
@@ -53,10 +58,7 @@ def main():
           f"{r['runout_spray_end']:.3f} m")
     # -wall_pressure tangent_extrapolated: the front's tip on the bed once extrapolated its own gradient onto
     # the bed and ran away at step 410 (free-surface particles now keep the hydrostatic rule)
-    out = lib.scratch("column_tangent")
-    lib.run(["-options_file", CASE, "-t_end", repr(T_STOP + DRIFT_TIME), "-output_dir", out, "-log_interval", "100000",
-             "-wall_pressure", "tangent_extrapolated"], ranks=2)
-    t = cd.summarise(out, T_STOP, DRIFT_TIME)
+    t = collapse("column_tangent", "-wall_pressure", "tangent_extrapolated")
     results.append((f"-wall_pressure tangent_extrapolated: runs to {t['t_end']:.2f} s, at rest (99th percentile speed "
                     f"{t['p99_speed_after_stop']:.2e} m/s <= 1.5e-3), runout {t['runout_end']:.3f} m "
                     f"({100 * (t['runout_end'] / t['runout_lube'] - 1):+.1f} % of Lube's, |.| <= 10 %)",

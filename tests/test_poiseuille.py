@@ -58,7 +58,7 @@ def main():
                     f"{100 * e['centre_error']:.2f} % <= 1 %", e["centre_error"] <= 0.01))
     results.append((f"steady: L2 error {100 * e['l2_error']:.2f} % <= 1 %", e["l2_error"] <= 0.01))
     # the walls' viscous force (output wall_force) carries the body force less the walls' pressure share
-    # (measured 0.979: the hydrostatic wall pressure's tangential push, docs/theory.md 8.3), the same in
+    # (measured 0.979: the hydrostatic wall pressure's tangential push, docs/theory.md 9.2), the same in
     # every slice of the periodic channel (ghost walls once used a stale velocity: 0.953, spread 0.18)
     results.append((f"steady: wall friction {e['wall_friction_ratio']:.4f} of the body force, within 3 %",
                     abs(e["wall_friction_ratio"] - 1) <= 0.03))

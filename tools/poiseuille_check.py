@@ -59,8 +59,8 @@ def wall_friction(opts, g, axis):
     body = float(opts["-rho"]) * float(opts["-gravity"].split(",")[axis]) * np.count_nonzero(~wall) * dx**dim
     force = g["wall_force"][wall, axis]
     slices = np.floor(g["position"][wall, axis] / dx).astype(int)
-    per_slice = np.bincount(slices - slices.min(), weights=force)
-    per_slice = per_slice[np.bincount(slices - slices.min()) > 0]
+    slices -= slices.min()
+    per_slice = np.bincount(slices, weights=force)[np.bincount(slices) > 0]
     return {"wall_friction_ratio": float(force.sum() / body),
             "wall_friction_spread": float((per_slice.max() - per_slice.min()) / per_slice.mean())}
 
