@@ -1,14 +1,16 @@
 #!/usr/bin/env python3
 """The force of one flume run on its end wall, in a few numbers (the README's main job, issue 5).
 
-  /usr/bin/python3 tools/flume_force.py output/default [--png force.png]
+  /usr/bin/python3 tools/flume_force.py output/default [--png force.png] [--csv series.csv]
 
 Prints the time the sand first loads the wall, the peak of the force smoothed over --smooth s (and
 the raw per-step maximum), the plateau (mean over the last --plateau-window s), whether the peak is
 distinct (peak / plateau > 1.25), and the mean force in windows of --window s: over the flume's full
 width (2D: the probe's N/m times -flume_width, tools/flume_case.py), the numbers to hold against the
 experiment (at 45 and 50 deg: "rises to about 200 N and stays, no distinct peak"). The same analysis
-as one row of tools/flume_sweep.py.
+as one row of tools/flume_sweep.py. --csv writes the probe's series in the columns of flume_sweep.py's
+flume_force_<tag>.csv, which tools/flume_compare.py and flume_sweep.py --from-csv read: a long run's
+curve kept in docs/bench outlives its run directory.
 """
 import argparse
 import os
@@ -19,7 +21,8 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from flume_case import flume_geometry, wall_force  # noqa: E402
-from flume_sweep import PLATEAU_N, analyse, first_above, save_force_plot, smooth, window_means  # noqa: E402
+from flume_sweep import (PLATEAU_N, SERIES_FIELDS, analyse, angle_value, first_above, save_force_plot,  # noqa: E402
+                         smooth, window_means, write_csv)
 from gisph_h5 import options_of  # noqa: E402
 
 
@@ -31,6 +34,7 @@ def main():
     ap.add_argument("--distinct", type=float, default=1.25, help="peak / plateau above this = a distinct peak")
     ap.add_argument("--window", type=float, default=0.25, help="width of the mean-force windows [s]")
     ap.add_argument("--png", help="force-time plot")
+    ap.add_argument("--csv", help="write the force series here (angle,model,dim,dx,time,force_N)")
     a = ap.parse_args()
     import h5py
 
@@ -38,7 +42,7 @@ def main():
         geom = flume_geometry(options_of(f))
     t, force = wall_force(a.output_dir, geom)
     settings = SimpleNamespace(smooth=a.smooth, plateau_window=a.plateau_window, distinct=a.distinct)
-    row, _ = analyse(a.output_dir, geom["rheology"], geom["angle"], settings)
+    row, series = analyse(a.output_dir, geom["rheology"], angle_value(geom["angle"]), settings)
     loaded = np.flatnonzero(force > 0)
     print(f"{geom['dim']}D flume at {geom['angle']:g} deg, {geom['rheology']}, dx {geom['dx']:g} m, "
           f"run to t = {row['t_reached']:.3f} s; force over the {geom['width']:g} m width")
@@ -55,6 +59,8 @@ def main():
     for lo, hi, mean in window_means(t, force, a.window):
         if not np.isnan(mean):
             print(f"    {lo:5.2f}-{hi:5.2f} s  {mean:7.1f}")
+    if a.csv:
+        write_csv(a.csv, [dict(zip(SERIES_FIELDS, s)) for s in series])
     if a.png:
         curves = [(t, force, dict(lw=0.4, color="0.7", label="per step")),
                   (t, smooth(t, force, a.smooth), dict(lw=1.2, label=f"smoothed over {a.smooth:g} s"))]

@@ -40,6 +40,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SEED_ERROR = {"mu_i": {45: 0.6, 50: 5.9, 55: 0.8, 60: -6.3, 65: -3.8},
               "mc_bingham": {55: -21.1, 60: -34.5, 65: -29.0}}
 PLATEAU_N = 200.0  # the experiment at 45 and 50 deg
+SERIES_FIELDS = ("angle", "model", "dim", "dx", "time", "force_N")  # the columns of flume_force_<tag>.csv
 
 
 def seed_ratio(angle):
@@ -227,7 +228,7 @@ def main():
         return 1
     os.makedirs(a.csv_dir, exist_ok=True)
     write_csv(os.path.join(a.csv_dir, f"flume_force_{tag}.csv"),
-              [dict(zip(("angle", "model", "dim", "dx", "time", "force_N"), s)) for s in series])
+              [dict(zip(SERIES_FIELDS, s)) for s in series])
     write_csv(os.path.join(a.csv_dir, f"flume_peaks_{tag}.csv"), peaks)
     print(f"{'angle':>5} {'model':>10} {'reached':>8} {'peak [N]':>9} {'t_peak':>7} {'plateau':>8} {'peak/plat':>9} distinct")
     for r in peaks:
