@@ -17,6 +17,7 @@ const Events &events() {
     PetscLogEventRegister("BlockSsorCG", id, &v.ssor_solve);
     PetscLogEventRegister("BlockMatMult", id, &v.product);
     PetscLogEventRegister("BlockSsorApply", id, &v.ssor_apply);
+    PetscLogEventRegister("BlockSsorSetUp", id, &v.ssor_setup);
     return v;
   }();
   return e;

@@ -211,37 +211,47 @@ private:
     li.resize(n + 1);
     diagonal.assign(n, 0.0);
     li[0] = 0;
-    const PetscInt *pos = position.data();
-    // the row lengths first, so that the copy is exactly as large as L (its pages are the workspace's)
-    for (PetscInt k = 0; k < n; ++k) {
-      const PetscInt i = order[k];
-      const PetscInt *d = std::lower_bound(ja + ia[i], ja + ia[i + 1], i);
-      if (d < ja + ia[i + 1] && *d == i) diagonal[i] = a[d - ja];
-      PetscInt count = 0;
-      if (natural()) { // the natural order (one rank): L is each row's prefix j < i
-        count = static_cast<PetscInt>(d - (ja + ia[i]));
-      } else {
-        for (PetscInt e = ia[i]; e < ia[i + 1]; ++e) count += pos[ja[e]] < k ? 1 : 0;
-      }
-      li[k + 1] = li[k] + count;
+    // One pass (counting the rows first took a second pass over the block, as long as the copy;
+    // docs/performance.md, session 22). On a symmetric pattern L holds half of the off-diagonal entries
+    // whatever the order, so that (and one row, written before its entries are sorted out) is the room
+    // given; a row that does not fit grows it, so any pattern is copied. The workspace keeps the arrays
+    // between solves.
+    PetscInt longest = 0;
+    for (PetscInt i = 0; i < n; ++i) longest = std::max(longest, ia[i + 1] - ia[i]);
+    const auto room = static_cast<std::size_t>(ia[n] / 2 + longest);
+    if (lj.size() < room) {
+      lj.resize(room);
+      la.resize(room);
     }
-    lj.resize(li[n]);
-    la.resize(li[n]);
     PetscInt *cols = lj.data();
     PetscScalar *vals = la.data();
+    const PetscInt *pos = position.data();
+    PetscInt fill = 0;
     for (PetscInt k = 0; k < n; ++k) {
       const PetscInt i = order[k];
-      PetscInt fill = li[k];
-      if (natural()) {
-        std::copy(ja + ia[i], ja + ia[i] + (li[k + 1] - fill), cols + fill);
-        std::copy(a + ia[i], a + ia[i] + (li[k + 1] - fill), vals + fill);
-      } else {
-        for (PetscInt e = ia[i]; e < ia[i + 1]; ++e)
-          if (pos[ja[e]] < k) {
-            cols[fill] = ja[e];
-            vals[fill++] = a[e];
-          }
+      const auto end = static_cast<std::size_t>(fill + ia[i + 1] - ia[i]);
+      if (end > lj.size()) {
+        lj.resize(std::max(end, 2 * lj.size()));
+        la.resize(lj.size());
+        cols = lj.data();
+        vals = la.data();
       }
+      const PetscInt *d = std::lower_bound(ja + ia[i], ja + ia[i + 1], i);
+      if (d < ja + ia[i + 1] && *d == i) diagonal[i] = a[d - ja];
+      if (natural()) { // the natural order (one rank): L is each row's prefix j < i
+        const PetscInt count = static_cast<PetscInt>(d - (ja + ia[i]));
+        std::copy(ja + ia[i], ja + ia[i] + count, cols + fill);
+        std::copy(a + ia[i], a + ia[i] + count, vals + fill);
+        fill += count;
+      } else {
+        // written always, kept where the column comes before row k: no branch on the column's place
+        for (PetscInt e = ia[i]; e < ia[i + 1]; ++e) {
+          cols[fill] = ja[e];
+          vals[fill] = a[e];
+          fill += pos[ja[e]] < k ? 1 : 0;
+        }
+      }
+      li[k + 1] = fill;
     }
     PetscCall(MatSeqAIJRestoreArrayRead(diagonal_block, &a));
     PetscCall(MatRestoreRowIJ(diagonal_block, 0, PETSC_FALSE, PETSC_FALSE, &rows, &ia, &ja, &done));
@@ -697,7 +707,9 @@ PetscErrorCode blockSsorCg(Mat A, const std::vector<Vec> &b, const std::vector<V
     PetscCall(MatGetSize(A, &N, nullptr));
     PetscCall(VecCreateMPI(PetscObjectComm(reinterpret_cast<PetscObject>(A)), k * n, k * N, &X));
   }
+  PetscCall(PetscLogEventBegin(events().ssor_setup, A, 0, 0, 0));
   PetscCall(rows.setUp(A, k, X));
+  PetscCall(PetscLogEventEnd(events().ssor_setup, A, 0, 0, 0));
   switch (k) {
   case 1:
     PetscCall(ssorCg<1>(A, rows, X, b, x, rtol, atol, max_it, result, diagonal_shift, ws, omega));
