@@ -23,7 +23,9 @@ std::size_t propagateAnchors(const NeighborList &pairs, const std::int64_t *kind
       queue.pop_back();
       for (auto e = pairs.begin(i); e < pairs.end(i); ++e) {
         const auto j = static_cast<std::size_t>(pairs.j[e]);
-        if (j >= num_owned || kind[j] != kFluid || anchored[j] > 0.5 || !links(e)) continue;
+        // anchored first: in a connected flow nearly every neighbour already is, and that one test
+        // then skips the pair
+        if (anchored[j] > 0.5 || j >= num_owned || kind[j] != kFluid || !links(e)) continue;
         anchor(j);
       }
     }
