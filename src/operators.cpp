@@ -80,6 +80,24 @@ inline void pairVector(const double *x, std::size_t i, int j, double *xij) {
   for (int a = 0; a < 3; ++a) xij[a] = x[3 * i + a] - x[3 * static_cast<std::size_t>(j) + a];
 }
 
+// m_ab = sum V_j (grad W)_a (x_j - x_i)_b = -sum V_j F x_ij,a x_ij,b of particle i. The dimension is a
+// template parameter so that the nine sums stay in registers (with a run-time bound they lived on the
+// stack, a load and a store per entry and pair); the same products in the same order as before.
+template <int Dim>
+void momentMatrix(const OperatorContext &op, std::size_t i, double *m) {
+  const NeighborList &p = *op.pairs;
+  double s[Dim][Dim] = {};
+  for (auto k = p.begin(i); k < p.end(i); ++k) {
+    double xij[3];
+    pairVector(op.position, i, p.j[k], xij);
+    const double v = op.volume[p.j[k]] * p.f[k];
+    for (int a = 0; a < Dim; ++a)
+      for (int b = 0; b < Dim; ++b) s[a][b] -= v * xij[a] * xij[b];
+  }
+  for (int a = 0; a < Dim; ++a)
+    for (int b = 0; b < Dim; ++b) m[3 * a + b] = s[a][b];
+}
+
 } // namespace
 
 void correctionMatrices(const OperatorContext &op, std::vector<double> *L, std::size_t *singular,
@@ -95,14 +113,10 @@ void correctionMatrices(const OperatorContext &op, std::vector<double> *L, std::
   for (std::size_t q = 0; q < count; ++q) {
     const std::size_t i = only ? (*only)[q] : q;
     double m[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
-    for (auto k = p.begin(i); k < p.end(i); ++k) {
-      double xij[3];
-      pairVector(op.position, i, p.j[k], xij);
-      const double v = op.volume[p.j[k]] * p.f[k];
-      // m_ab = sum V_j (grad W)_a (x_j - x_i)_b = -sum V_j F x_ij,a x_ij,b
-      for (int a = 0; a < op.dim; ++a)
-        for (int b = 0; b < op.dim; ++b) m[3 * a + b] -= v * xij[a] * xij[b];
-    }
+    if (op.dim == 3)
+      momentMatrix<3>(op, i, m);
+    else
+      momentMatrix<2>(op, i, m); // -dim is 2 or 3 (config.cpp)
     // For f = a.x the uncorrected sum is m a, so L = m^-1 makes the gradient exact.
     if (!correctionInverse(op.dim, m, op.min_conditioning, &(*L)[9 * i])) ++*singular;
   }
