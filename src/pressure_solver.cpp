@@ -116,6 +116,9 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
     // row keeps the Morris weights, which are positive.
     const bool morris_row = consistent && !dirichlet && fluid_sum < unknown_abs;
     // pass 2: the row from the stored terms
+    PetscScalar *values;
+    PetscInt *columns = rows->openEntries(terms.size(), &values);
+    std::size_t entries = 0;
     for (std::size_t q = 0; q < terms.size(); ++q) {
       const PairTerms &t = terms[q];
       const double cij = morris_row ? t.cij : t.corrected;
@@ -133,12 +136,14 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
       }
       diag += cij;
       if (dirichlet) continue;
-      if (t.kind == Neighbour::Interior)
-        rows->add(t.column, -V * cij);
-      else
+      if (t.kind == Neighbour::Interior) {
+        columns[entries] = t.column;
+        values[entries++] = -V * cij;
+      } else
         surface_term +=
             cij * pressure[neighbour[begin + static_cast<std::int64_t>(q)]]; // known Dirichlet value
     }
+    rows->keepEntries(terms.size(), entries);
     if (diag <= 0.0) diag = 1.0; // an isolated particle: p = 0
     rows->add(static_cast<PetscInt>(row[i]), V * diag);
     rows->endRow();

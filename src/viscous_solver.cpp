@@ -101,6 +101,10 @@ void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std
     double diag = 1.0, wall[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}}, wall_rhs[3] = {0, 0, 0};
     double implicit[3] = {0, 0, 0}; // the implicit diagonal D of the wall term per component
     const std::int64_t begin = p.begin(i), end = p.end(i);
+    const auto room = static_cast<std::size_t>(end - begin);
+    PetscScalar *values;
+    PetscInt *columns = rows->openEntries(room, &values);
+    std::size_t entries = 0;
     for (auto e = begin; e < end; ++e) {
       const int j = neighbour[e];
       // as ctx.pair, ctx.laplacianWeight and ctx.pairNu
@@ -116,7 +120,8 @@ void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std
       const double a = nu_ij * (-2.0 * laplacian_scale * V * F[e] * r2 / (r2 + eta2));
       if (fluid) {
         diag += dt * a;
-        rows->add(static_cast<PetscInt>(row[j]), -V * dt * a);
+        columns[entries] = static_cast<PetscInt>(row[j]);
+        values[entries++] = -V * dt * a;
       } else if (no_slip) {
         const double *n = &normal[3 * j];
         const double w = dt * a * noSlipFactor(&x[3 * i], &x[3 * j], n, depth[j], c.wall_beta_max, c.dx);
@@ -132,6 +137,7 @@ void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std
         }
       }
     }
+    rows->keepEntries(room, entries);
     // the matrix is component 0's; the others differ from it on the diagonal only
     rows->add(static_cast<PetscInt>(row[i]), V * (diag + implicit[0]));
     rows->endRow();

@@ -52,6 +52,20 @@ struct RowBuffer {
     dj.push_back(col);
     da.push_back(v);
   }
+  // Room for up to n entries of the open row, written through the returned pointers, of which
+  // keepEntries(n, count) then keeps the first count: a writer's loop without the calls push_back may
+  // make, whose sums the compiler can then keep in registers.
+  PetscInt *openEntries(std::size_t n, PetscScalar **values) {
+    const std::size_t at = dj.size();
+    dj.resize(at + n);
+    da.resize(at + n);
+    *values = da.data() + at;
+    return dj.data() + at;
+  }
+  void keepEntries(std::size_t n, std::size_t count) {
+    dj.resize(dj.size() - n + count);
+    da.resize(da.size() - n + count);
+  }
   // Closes the current row: sorts it by column and merges repeated columns (periodic images can
   // repeat one).
   void endRow();
