@@ -1,6 +1,7 @@
 #!/bin/bash
 # flume_paper_queue.sh DEADLINE MODEL ANGLE [ANGLE ...]: the paper-resolution flume runs one after the
-# other (issue 5, dx 5 mm, to t = 3 s) until DEADLINE, a time date(1) reads (11:45, 2026-12-22T03:00Z).
+# other (issue 5, dx 5 mm, to t = 3 s) until DEADLINE, a future time date(1) reads (11:45 is today's;
+# 2026-12-22T03:00Z); a deadline already past is refused.
 #
 # Each angle's run goes on in chunks of tools/flume_paper_chunk.sh until its chunks.log says it reached
 # t = 3; then the next angle starts, in the same job. Every chunk is given -wall_time_limit up to
@@ -17,6 +18,12 @@
 set -u
 [ $# -ge 3 ] || { echo "usage: $0 DEADLINE MODEL ANGLE [ANGLE ...]" >&2; exit 2; }
 deadline=$(date -d "$1" +%s) || { echo "$0: DEADLINE '$1' is not a time date(1) reads" >&2; exit 2; }
+# date(1) reads a bare 01:30 as today's: given late in the evening for the night, that is in the past
+if [ "$deadline" -le "$(date +%s)" ]; then
+  echo "$0: DEADLINE '$1' is $(date -u -d "@$deadline" +%FT%TZ), already past; give a date with the time" \
+    "(e.g. $(date -u -d tomorrow +%F)T01:30Z)" >&2
+  exit 2
+fi
 model=$2
 shift 2
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
