@@ -281,8 +281,8 @@ PetscErrorCode Simulation::anchorIslands() {
   // A group of fluid particles without a free-surface particle among them or their neighbours (a
   // few particles jammed in a wall corner, whose density counts the walls) is a floating
   // pure-Neumann block of the PPE: singular, and GMRES/BoomerAMG broke down on it (flume impact,
-  // docs/theory.md 9.4). Its particles become free-surface particles. A local breadth-first search
-  // per round, the ghosts' marks exchanged between rounds, until no rank finds more.
+  // docs/theory.md 9.4). Its particles become free-surface particles. A local closure per round
+  // (surface_islands.hpp), the ghosts' marks exchanged between rounds, until no rank finds more.
   double *anchored = store_.real(anchor_);
   std::fill(anchored, anchored + store_.numLocal(), 0.0);
   const std::int64_t *kind = store_.integer(fields_.kind);

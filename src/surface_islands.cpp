@@ -2,51 +2,51 @@
 
 #include "granular_isph/particles.hpp"
 
-#include <vector>
-
 namespace granular_isph {
 
 std::size_t propagateAnchors(const NeighborList &pairs, const std::int64_t *kind, const double *surface,
                              std::size_t num_owned, double min_link, double *anchored) {
-  auto links = [&](std::int64_t e) { return min_link <= 0.0 || -pairs.f[e] >= min_link; };
-  std::vector<std::size_t> queue;
+  const int *neighbour = pairs.j.data();
+  const double *f = pairs.f.data();
+  const std::int64_t *offsets = pairs.offsets.data();
   std::size_t added = 0;
-  auto anchor = [&](std::size_t i) {
+  for (std::size_t i = 0; i < num_owned; ++i)
+    if (kind[i] == kFluid && anchored[i] < 0.5 && surface[i] > 0.5) {
+      anchored[i] = 1.0;
+      ++added;
+    }
+  // The closure by sweeps through the particles in storage order instead of a breadth-first search:
+  // a particle is anchored when a linked fluid neighbour (owned, or a ghost anchored on its rank) is,
+  // until a sweep anchors none. Every anchored particle's linked neighbours end anchored either way,
+  // so the set is the search's; but a sweep reads the pair list in order, where the search's queue
+  // jumped through it and waited on memory for nearly every row (58 % of its samples on one load).
+  // The first sweep runs downwards: the particles are stored by cells with z slowest, and free
+  // surfaces lie mostly on top, so it anchors nearly everything; the next ones read only the pairs
+  // of the particles still unanchored. A row is read from the side the sweep comes from (a row's
+  // owned neighbours are in storage order), where its anchored neighbours are.
+  auto linked = [&](std::int64_t e) {
+    const auto j = static_cast<std::size_t>(neighbour[e]);
+    return anchored[j] > 0.5 && kind[j] == kFluid && (min_link <= 0.0 || -f[e] >= min_link);
+  };
+  auto visit = [&](std::size_t i, bool downwards) {
+    if (kind[i] != kFluid || anchored[i] > 0.5) return false;
+    bool found = false;
+    if (downwards)
+      for (std::int64_t e = offsets[i + 1]; !found && e-- > offsets[i];) found = linked(e);
+    else
+      for (std::int64_t e = offsets[i]; !found && e < offsets[i + 1]; ++e) found = linked(e);
+    if (!found) return false;
     anchored[i] = 1.0;
     ++added;
-    queue.push_back(i);
+    return true;
   };
-  // breadth-first through the owned particles (owned pairs are listed both ways)
-  auto spread = [&] {
-    while (!queue.empty()) {
-      const std::size_t i = queue.back();
-      queue.pop_back();
-      for (auto e = pairs.begin(i); e < pairs.end(i); ++e) {
-        const auto j = static_cast<std::size_t>(pairs.j[e]);
-        // anchored first: in a connected flow nearly every neighbour already is, and that one test
-        // then skips the pair
-        if (anchored[j] > 0.5 || j >= num_owned || kind[j] != kFluid || !links(e)) continue;
-        anchor(j);
-      }
-    }
-  };
-  // from the flagged particles first: in a connected flow that anchors nearly every particle, so the
-  // search for anchored ghosts below reads the pairs of the few left, not of all
-  for (std::size_t i = 0; i < num_owned; ++i)
-    if (kind[i] == kFluid && anchored[i] < 0.5 && surface[i] > 0.5) anchor(i);
-  spread();
-  // then from the particles touching a ghost anchored on its rank (the same closure as seeding both
-  // at once)
-  for (std::size_t i = 0; i < num_owned; ++i) {
-    if (kind[i] != kFluid || anchored[i] > 0.5) continue;
-    bool seed = false;
-    for (auto e = pairs.begin(i); !seed && e < pairs.end(i); ++e) {
-      const auto j = static_cast<std::size_t>(pairs.j[e]);
-      seed = j >= num_owned && kind[j] == kFluid && anchored[j] > 0.5 && links(e);
-    }
-    if (seed) anchor(i);
+  for (bool downwards = true, changed = true; changed; downwards = !downwards) {
+    changed = false;
+    if (downwards)
+      for (std::size_t i = num_owned; i-- > 0;) changed |= visit(i, true);
+    else
+      for (std::size_t i = 0; i < num_owned; ++i) changed |= visit(i, false);
   }
-  spread();
   return added;
 }
 

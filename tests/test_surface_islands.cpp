@@ -84,3 +84,16 @@ TEST(SurfaceIslands, WeakPairsDoNotAnchor) {
   EXPECT_EQ(surface[1], 1.0);
   EXPECT_EQ(surface[2], 1.0);
 }
+
+TEST(SurfaceIslands, ClosureAlongAPathThatTurnsInStorageOrder) {
+  // the flagged particle 2 reaches the others only along 2-5-0-4-1-3, which runs against the storage
+  // order at every step: one sweep each way cannot anchor them all, the sweeps must repeat
+  const std::size_t num_owned = 7;
+  const NeighborList pairs = listOf(num_owned, {{2, 5}, {5, 0}, {0, 4}, {4, 1}, {1, 3}, {6, 6}});
+  const std::vector<std::int64_t> kind(num_owned, kFluid);
+  std::vector<double> surface(num_owned, 0.0), anchored(num_owned, 0.0);
+  surface[2] = 1.0;
+  EXPECT_EQ(propagateAnchors(pairs, kind.data(), surface.data(), num_owned, 0.0, anchored.data()), 6u);
+  for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(anchored[i], 1.0) << "particle " << i;
+  EXPECT_EQ(anchored[6], 0.0); // linked to itself only
+}
