@@ -38,6 +38,7 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
   list->j.clear();
   list->w.clear();
   list->f.clear();
+  list->laplacian.clear();
   if (nlocal == 0) return;
   // 1. a dense local cell grid over the cells of the local particles: the cells of `grid` (the
   // domain's, by whose cells the owned particles are sorted), or cells of edge = support from the
@@ -110,7 +111,8 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
   std::vector<double> r2(64);
   // one particle's pairs before they are appended: neighbours and squared distances, then W and F
   std::vector<int> hit_j(256);
-  std::vector<double> hit_r2(256), hit_w, hit_f;
+  std::vector<double> hit_r2(256), hit_w, hit_f, hit_c;
+  const bool laplacian = list->laplacian_scale != 0.0;
   // the cells' lower corner and edge, for the distance of a row of cells from a particle
   double base[3], edge[3];
   for (int a = 0; a < 3; ++a) {
@@ -128,7 +130,12 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
   // contiguous range of the particles, sorted by x. A row whose (y, z) distance d from the particle is
   // beyond the support is skipped, and the others are cut by binary search to |x - x_i| < sqrt(s^2 - d^2):
   // 0.46 of the candidates of the whole rows in 3D with cells of edge s (docs/theory.md 4), the same pairs.
+  // room for the typical pair count in every array at once: grown by doubling, each would copy itself
+  // (and fault in fresh pages) several times in the first step
   list->j.reserve(nowned * (d == 2 ? 30 : 110));
+  list->w.reserve(list->j.capacity());
+  list->f.reserve(list->j.capacity());
+  if (laplacian) list->laplacian.reserve(list->j.capacity());
   static const bool vectorised = keepInsideAvx512Available();
   for (std::size_t i = 0; i < nowned; ++i) {
     const std::int64_t ci = cell[i];
@@ -169,6 +176,13 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
     list->j.insert(list->j.end(), hit_j.begin(), hit_j.begin() + static_cast<std::ptrdiff_t>(hits));
     list->w.insert(list->w.end(), hit_w.begin(), hit_w.begin() + static_cast<std::ptrdiff_t>(hits));
     list->f.insert(list->f.end(), hit_f.begin(), hit_f.begin() + static_cast<std::ptrdiff_t>(hits));
+    if (laplacian) {
+      hit_c.resize(std::max(hit_c.size(), hits));
+      morrisLaplacianWeights(hits, list->laplacian_scale, hit_f.data(), hit_r2.data(), list->laplacian_eta2,
+                             hit_c.data());
+      list->laplacian.insert(list->laplacian.end(), hit_c.begin(),
+                             hit_c.begin() + static_cast<std::ptrdiff_t>(hits));
+    }
     list->offsets[i + 1] = static_cast<std::int64_t>(list->j.size());
   }
 }
