@@ -130,12 +130,11 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
   // contiguous range of the particles, sorted by x. A row whose (y, z) distance d from the particle is
   // beyond the support is skipped, and the others are cut by binary search to |x - x_i| < sqrt(s^2 - d^2):
   // 0.46 of the candidates of the whole rows in 3D with cells of edge s (docs/theory.md 4), the same pairs.
-  // room for the typical pair count in every array at once: grown by doubling, each would copy itself
-  // (and fault in fresh pages) several times in the first step
-  list->j.reserve(nowned * (d == 2 ? 30 : 110));
-  list->w.reserve(list->j.capacity());
-  list->f.reserve(list->j.capacity());
-  if (laplacian) list->laplacian.reserve(list->j.capacity());
+  // Room for the typical pair count, only ever grown and then with slack: on several ranks the owned
+  // count changes a little every step, and a new array is new pages to fault in (at 10 us a page on
+  // these virtual machines). The other arrays grow by doubling and so settle after the first steps.
+  const std::size_t room = nowned * (d == 2 ? 30 : 110);
+  if (list->j.capacity() < room) list->j.reserve(room + room / 8);
   static const bool vectorised = keepInsideAvx512Available();
   for (std::size_t i = 0; i < nowned; ++i) {
     const std::int64_t ci = cell[i];
