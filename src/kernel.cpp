@@ -30,9 +30,4 @@ GISPH_AVX2_CLONES void Kernel::wendlandC2ValuesAndGradientFactors(std::size_t n,
   }
 }
 
-GISPH_AVX2_CLONES void morrisLaplacianWeights(std::size_t n, double scale, const double *f, const double *r2,
-                                              double eta2, double *c) {
-  for (std::size_t k = 0; k < n; ++k) c[k] = scale * f[k] * r2[k] / (r2[k] + eta2);
-}
-
 } // namespace granular_isph

@@ -38,7 +38,6 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
   list->j.clear();
   list->w.clear();
   list->f.clear();
-  list->laplacian.clear();
   if (nlocal == 0) return;
   // 1. a dense local cell grid over the cells of the local particles: the cells of `grid` (the
   // domain's, by whose cells the owned particles are sorted), or cells of edge = support from the
@@ -111,8 +110,7 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
   std::vector<double> r2(64);
   // one particle's pairs before they are appended: neighbours and squared distances, then W and F
   std::vector<int> hit_j(256);
-  std::vector<double> hit_r2(256), hit_w, hit_f, hit_c;
-  const bool laplacian = list->laplacian_scale != 0.0;
+  std::vector<double> hit_r2(256), hit_w, hit_f;
   // the cells' lower corner and edge, for the distance of a row of cells from a particle
   double base[3], edge[3];
   for (int a = 0; a < 3; ++a) {
@@ -175,13 +173,6 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
     list->j.insert(list->j.end(), hit_j.begin(), hit_j.begin() + static_cast<std::ptrdiff_t>(hits));
     list->w.insert(list->w.end(), hit_w.begin(), hit_w.begin() + static_cast<std::ptrdiff_t>(hits));
     list->f.insert(list->f.end(), hit_f.begin(), hit_f.begin() + static_cast<std::ptrdiff_t>(hits));
-    if (laplacian) {
-      hit_c.resize(std::max(hit_c.size(), hits));
-      morrisLaplacianWeights(hits, list->laplacian_scale, hit_f.data(), hit_r2.data(), list->laplacian_eta2,
-                             hit_c.data());
-      list->laplacian.insert(list->laplacian.end(), hit_c.begin(),
-                             hit_c.begin() + static_cast<std::ptrdiff_t>(hits));
-    }
     list->offsets[i + 1] = static_cast<std::int64_t>(list->j.size());
   }
 }

@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
 
 namespace granular_isph {
 
@@ -68,10 +67,7 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
   const double *x = s.real(ctx.f->position), *F = p.f.data();
   const std::int64_t *kind = s.integer(ctx.f->kind);
   const int *neighbour = p.j.data();
-  const double *C = p.laplacian.data(); // c_ij, as ctx.laplacianWeight (the Simulation's list has them)
-  if (p.laplacian.size() != p.j.size())
-    throw std::logic_error(
-        "assemblePressureRows: the pair list carries no Laplacian weights (NeighborList::laplacian_scale)");
+  const double laplacian_scale = ctx.laplacian_scale, eta2 = ctx.eta2;
   const bool hydrostatic_walls = ctx.wall_tangent_gradient.empty();
   for (std::size_t k = 0; k < ctx.fluid.size(); ++k) {
     const std::size_t i = ctx.fluid[k];
@@ -90,8 +86,12 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
       t.kind = kind[j] != kFluid ? Neighbour::Wall : (surface_j ? Neighbour::Surface : Neighbour::Interior);
       t.column = static_cast<PetscInt>(row[j]);
       // as ctx.pair and ctx.laplacianWeight
-      for (int a = 0; a < 3; ++a) t.xij[a] = xi[a] - x[3 * j + a];
-      t.cij = C[e];
+      double r2 = 0.0;
+      for (int a = 0; a < 3; ++a) {
+        t.xij[a] = xi[a] - x[3 * j + a];
+        r2 += t.xij[a] * t.xij[a];
+      }
+      t.cij = -2.0 * laplacian_scale * V * F[e] * r2 / (r2 + eta2);
       correctedKernelGradient(Li, F[e], t.xij, t.g);
       double dv[3];
       for (int a = 0; a < 3; ++a) {

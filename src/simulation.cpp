@@ -45,11 +45,6 @@ Simulation::Simulation(MPI_Comm comm, Config config)
   fields_ = registerCoreFields(&store_);
   density_scale_ = latticeKernelSum(kernel_, config_.dx);
   laplacian_scale_ = latticeLaplacianScale(kernel_, config_.dx, 1e-4 * config_.h() * config_.h());
-  if (config_.motion == Motion::Isph) {
-    // IsphContext::laplacianWeight's factors, so that the pair list carries its values
-    neighbors_.laplacian_scale = -2.0 * laplacian_scale_ * std::pow(config_.dx, config_.dim);
-    neighbors_.laplacian_eta2 = 1e-4 * config_.h() * config_.h();
-  }
   wall_kernel_sum_ = latticeWallKernelSum(kernel_, config_.dx);
   rheology_ = makeRheologyModel(config_);
   anchor_ = store_.addReal("ppe_anchor", 1, kHalo);

@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
 
 namespace granular_isph {
 
@@ -93,10 +92,8 @@ void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std
   // through ctx for every pair
   const std::int64_t *kind = s.integer(ctx.f->kind);
   const int *neighbour = p.j.data();
-  const double *C = p.laplacian.data(); // c_ij, as ctx.laplacianWeight (the Simulation's list has them)
-  if (p.laplacian.size() != p.j.size())
-    throw std::logic_error(
-        "assembleViscousRows: the pair list carries no Laplacian weights (NeighborList::laplacian_scale)");
+  const double *F = p.f.data();
+  const double laplacian_scale = ctx.laplacian_scale, eta2 = ctx.eta2;
   for (std::size_t k = 0; k < ctx.fluid.size(); ++k) {
     const std::size_t i = ctx.fluid[k];
     // wall sums of the tangential term dt a beta (I - n n)(v_i - v_w): its diagonal part per component,
@@ -110,12 +107,17 @@ void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std
     std::size_t entries = 0;
     for (auto e = begin; e < end; ++e) {
       const int j = neighbour[e];
-      // as ctx.laplacianWeight and ctx.pairNu
+      // as ctx.pair, ctx.laplacianWeight and ctx.pairNu
+      double xij[3], r2 = 0.0;
+      for (int a = 0; a < 3; ++a) {
+        xij[a] = x[3 * i + a] - x[3 * static_cast<std::size_t>(j) + a];
+        r2 += xij[a] * xij[a];
+      }
       const bool fluid = kind[j] == kFluid;
       const double nu_ij = !ctx.viscosity ? c.nu
                            : fluid ? pairViscosity(c.rheo.viscosity_mean, ctx.viscosity[i], ctx.viscosity[j])
                                    : ctx.viscosity[i];
-      const double a = nu_ij * C[e];
+      const double a = nu_ij * (-2.0 * laplacian_scale * V * F[e] * r2 / (r2 + eta2));
       if (fluid) {
         diag += dt * a;
         columns[entries] = static_cast<PetscInt>(row[j]);

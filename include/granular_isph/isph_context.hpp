@@ -54,9 +54,7 @@ struct IsphContext {
     return r2;
   }
   // Morris Laplacian weight c_ij >= 0: (lap f)_i = sum_j c_ij (f_j - f_i).
-  // The pair list's value where it carries them (NeighborList::laplacian: the same bits).
   double laplacianWeight(std::int64_t k, double r2) const {
-    if (!pairs->laplacian.empty()) return pairs->laplacian[static_cast<std::size_t>(k)];
     return -2.0 * laplacian_scale * volume * pairs->f[k] * r2 / (r2 + eta2);
   }
   // nu of the pair (i, j) in the viscous operator: the pairwise mean of two fluid particles, nu_i

@@ -90,9 +90,4 @@ private:
   double inv_h2_; // 1 / h_eff^2
 };
 
-// c[k] = scale f[k] r2[k] / (r2[k] + eta2), evaluated in that order, for n pairs (kernel.cpp: compiled
-// also for AVX2 and chosen at run time, as the Wendland loop)
-void morrisLaplacianWeights(std::size_t n, double scale, const double *f, const double *r2, double eta2,
-                            double *c);
-
 } // namespace granular_isph

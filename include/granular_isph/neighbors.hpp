@@ -17,11 +17,6 @@ struct NeighborList {
   std::vector<int> j;                // neighbour's local index
   std::vector<double> w;             // W_ij
   std::vector<double> f;             // (1/r) dW/dr at r_ij
-  // The Morris Laplacian weight laplacian_scale F_ij r_ij^2 / (r_ij^2 + laplacian_eta2) of each pair,
-  // computed with W and F (in one vectorised loop) where the list's user sets laplacian_scale != 0:
-  // the ISPH row passes read it instead of a scalar division a pair each (docs/performance.md).
-  double laplacian_scale = 0.0, laplacian_eta2 = 0.0;
-  std::vector<double> laplacian;
 
   std::size_t numRows() const { return offsets.empty() ? 0 : offsets.size() - 1; }
   std::int64_t begin(std::size_t i) const { return offsets[i]; }
