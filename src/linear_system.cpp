@@ -114,9 +114,13 @@ void RowBuffer::endRow() {
   oa.insert(oa.end(), vals, vals + lo);
   oj.insert(oj.end(), cols + hi, cols + out);
   oa.insert(oa.end(), vals + hi, vals + out);
-  for (std::size_t e = lo; e < hi; ++e) {
-    cols[e - lo] = cols[e] - first_;
-    vals[e - lo] = vals[e];
+  if (lo == 0) { // nearly every row: the entries stay where they are
+    for (std::size_t e = 0; e < hi; ++e) cols[e] -= first_;
+  } else {
+    for (std::size_t e = lo; e < hi; ++e) {
+      cols[e - lo] = cols[e] - first_;
+      vals[e - lo] = vals[e];
+    }
   }
   dj.resize(begin + (hi - lo));
   da.resize(begin + (hi - lo));
