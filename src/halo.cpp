@@ -57,23 +57,30 @@ PetscErrorCode Halo::build(const Domain &domain, ParticleStore *store, int posit
   std::vector<SendEntry> sends;
   const double *x = store->real(position);
   std::array<std::pair<int, int>, 27> targets;
+  int ntargets = 0;
+  // The targets depend on the cell only, and the owned particles are stored by cell (Domain::migrate):
+  // found once per run of particles in one cell instead of 27 cell lookups per particle.
+  std::array<int, 3> last_cell = {-1, -1, -1};
   for (std::size_t i = 0; i < n; ++i) {
     const auto c = grid.coordsOf(&x[3 * i]);
-    int ntargets = 0;
-    for (int oz = (d == 3 ? -1 : 0); oz <= (d == 3 ? 1 : 0); ++oz)
-      for (int oy = -1; oy <= 1; ++oy)
-        for (int ox = -1; ox <= 1; ++ox) {
-          std::int64_t k;
-          std::array<int, 3> image;
-          if (!grid.neighbour(c, {ox, oy, oz}, &k, &image)) continue;
-          const int r = owner[k];
-          const int code = (image[0] + 1) + 3 * (image[1] + 1) + 9 * (image[2] + 1);
-          if (r == rank && code == 13) continue; // a local neighbour, no copy needed
-          bool seen = false;
-          for (int t = 0; t < ntargets; ++t)
-            seen = seen || (targets[t].first == r && targets[t].second == code);
-          if (!seen) targets[ntargets++] = {r, code};
-        }
+    if (c != last_cell) {
+      last_cell = c;
+      ntargets = 0;
+      for (int oz = (d == 3 ? -1 : 0); oz <= (d == 3 ? 1 : 0); ++oz)
+        for (int oy = -1; oy <= 1; ++oy)
+          for (int ox = -1; ox <= 1; ++ox) {
+            std::int64_t k;
+            std::array<int, 3> image;
+            if (!grid.neighbour(c, {ox, oy, oz}, &k, &image)) continue;
+            const int r = owner[k];
+            const int code = (image[0] + 1) + 3 * (image[1] + 1) + 9 * (image[2] + 1);
+            if (r == rank && code == 13) continue; // a local neighbour, no copy needed
+            bool seen = false;
+            for (int t = 0; t < ntargets; ++t)
+              seen = seen || (targets[t].first == r && targets[t].second == code);
+            if (!seen) targets[ntargets++] = {r, code};
+          }
+    }
     for (int t = 0; t < ntargets; ++t)
       sends.push_back({targets[t].first, static_cast<std::int64_t>(i), targets[t].second});
   }
