@@ -57,7 +57,7 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
   // once for both passes (the second then reads only these)
   enum class Neighbour : char { Interior, Surface, Wall };
   struct PairTerms {
-    double xij[3], g[3], cij, corrected; // c_ij (Morris) and c^_ij
+    double g[3], cij, corrected; // c_ij (Morris) and c^_ij (x_ij is recomputed for the few wall pairs)
     PetscInt column;
     Neighbour kind;
   };
@@ -86,17 +86,17 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
       t.kind = kind[j] != kFluid ? Neighbour::Wall : (surface_j ? Neighbour::Surface : Neighbour::Interior);
       t.column = static_cast<PetscInt>(row[j]);
       // as ctx.pair and ctx.laplacianWeight
-      double r2 = 0.0;
+      double xij[3], r2 = 0.0;
       for (int a = 0; a < 3; ++a) {
-        t.xij[a] = xi[a] - x[3 * j + a];
-        r2 += t.xij[a] * t.xij[a];
+        xij[a] = xi[a] - x[3 * j + a];
+        r2 += xij[a] * xij[a];
       }
       t.cij = -2.0 * laplacian_scale * V * F[e] * r2 / (r2 + eta2);
-      correctedKernelGradient(Li, F[e], t.xij, t.g);
+      correctedKernelGradient(Li, F[e], xij, t.g);
       double dv[3];
       for (int a = 0; a < 3; ++a) {
         dv[a] = vs[3 * j + a] - vi[a];
-        b[a] -= t.cij * t.xij[a];
+        b[a] -= t.cij * xij[a];
       }
       div += V * dot3(dv, t.g);
     }
@@ -125,13 +125,13 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
       // wall pairs: p_w - p_i is known, by default rho0 g . (x_w - x_i) = -rho0 g . x_ij (written out
       // here so that the default's rounding stays that of the runs made before -wall_pressure)
       if (t.kind == Neighbour::Wall) {
+        const auto w = static_cast<std::size_t>(neighbour[begin + static_cast<std::int64_t>(q)]);
+        double xij[3];
+        for (int a = 0; a < 3; ++a) xij[a] = xi[a] - x[3 * w + a];
         if (hydrostatic_walls)
-          wall_term -= cij * rho0 * dot3(c.gravity.data(), t.xij);
+          wall_term -= cij * rho0 * dot3(c.gravity.data(), xij);
         else
-          wall_term +=
-              cij *
-              wallPressureDifference(
-                  ctx, i, static_cast<std::size_t>(neighbour[begin + static_cast<std::int64_t>(q)]), t.xij);
+          wall_term += cij * wallPressureDifference(ctx, i, w, xij);
         continue;
       }
       diag += cij;
