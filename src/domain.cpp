@@ -84,9 +84,13 @@ PetscErrorCode Domain::partition(const ParticleStore &store, int position) {
     options[METIS_OPTION_NUMBERING] = 0;
     options[METIS_OPTION_SEED] = 12345;
     std::vector<idx_t> part(ncells, 0);
+    // METIS's default tolerance (3 % over the mean) for all particles, 1 % for the fluid, whose rows
+    // are the step's work: with 3 % the 400k tank's rank 1 held 6.5 % more fluid pairs than rank 0
+    real_t tolerance[2] = {1.03, 1.01};
     if (ncells >= nparts) {
       status = METIS_PartGraphKway(&nvtxs, &nconstraints, xadj.data(), adjncy.data(), vwgt.data(), nullptr,
-                                   nullptr, &nparts, nullptr, nullptr, options, &objval, part.data());
+                                   nullptr, &nparts, nullptr, ncon == 2 ? tolerance : nullptr, options,
+                                   &objval, part.data());
     } else {
       std::iota(part.begin(), part.end(), 0);
     }
