@@ -108,7 +108,7 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
       xs[a][k] = a < d ? x[3 * static_cast<std::size_t>(sorted[k]) + a] : 0.0;
   }
   std::vector<double> r2(64);
-  // one particle's pairs before they are appended: neighbours and squared distances, then W and F
+  // the pairs before they are appended: neighbours and squared distances, then W and F
   std::vector<int> hit_j(256);
   std::vector<double> hit_r2(256), hit_w, hit_f;
   // the cells' lower corner and edge, for the distance of a row of cells from a particle
@@ -134,13 +134,26 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
   const std::size_t room = nowned * (d == 2 ? 30 : 110);
   if (list->j.capacity() < room) list->j.reserve(room + room / 8);
   static const bool vectorised = keepInsideAvx512Available();
+  // The pairs of several particles are gathered before W and F are computed and the list appended:
+  // per particle, those were four short calls (the kernel loop and three copies), whose overhead was
+  // about as large as their work. The same values in the same order.
+  constexpr std::size_t kBatchPairs = 1024;
+  std::size_t hits = 0; // pairs gathered, not yet appended
+  auto flush = [&] {
+    hit_w.resize(std::max(hit_w.size(), hits));
+    hit_f.resize(std::max(hit_f.size(), hits));
+    kernel.valuesAndGradientFactors(hits, hit_r2.data(), hit_w.data(), hit_f.data());
+    list->j.insert(list->j.end(), hit_j.begin(), hit_j.begin() + static_cast<std::ptrdiff_t>(hits));
+    list->w.insert(list->w.end(), hit_w.begin(), hit_w.begin() + static_cast<std::ptrdiff_t>(hits));
+    list->f.insert(list->f.end(), hit_f.begin(), hit_f.begin() + static_cast<std::ptrdiff_t>(hits));
+    hits = 0;
+  };
   for (std::size_t i = 0; i < nowned; ++i) {
     const std::int64_t ci = cell[i];
     const int cx = static_cast<int>(ci % n[0]), cy = static_cast<int>((ci / n[0]) % n[1]),
               cz = static_cast<int>(ci / (static_cast<std::int64_t>(n[0]) * n[1]));
     const double xi = x[3 * i], yi = x[3 * i + 1], zi = d == 3 ? x[3 * i + 2] : 0.0;
     const int x0 = std::max(0, cx - 1), x1 = std::min(n[0] - 1, cx + 1);
-    std::size_t hits = 0;
     for (int z = std::max(0, cz - 1); z <= std::min(n[2] - 1, cz + 1); ++z)
       for (int y = std::max(0, cy - 1); y <= std::min(n[1] - 1, cy + 1); ++y) {
         const std::int64_t row = (static_cast<std::int64_t>(z) * n[1] + y) * n[0];
@@ -167,14 +180,10 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
                    ? keepInsideAvx512(m, &sorted[begin], q, support2, i, hits, hit_j.data(), hit_r2.data())
                    : keepInsideScalar(m, &sorted[begin], q, support2, i, hits, hit_j.data(), hit_r2.data());
       }
-    hit_w.resize(std::max(hit_w.size(), hits));
-    hit_f.resize(std::max(hit_f.size(), hits));
-    kernel.valuesAndGradientFactors(hits, hit_r2.data(), hit_w.data(), hit_f.data());
-    list->j.insert(list->j.end(), hit_j.begin(), hit_j.begin() + static_cast<std::ptrdiff_t>(hits));
-    list->w.insert(list->w.end(), hit_w.begin(), hit_w.begin() + static_cast<std::ptrdiff_t>(hits));
-    list->f.insert(list->f.end(), hit_f.begin(), hit_f.begin() + static_cast<std::ptrdiff_t>(hits));
-    list->offsets[i + 1] = static_cast<std::int64_t>(list->j.size());
+    list->offsets[i + 1] = static_cast<std::int64_t>(list->j.size() + hits);
+    if (hits >= kBatchPairs) flush();
   }
+  flush();
 }
 
 } // namespace granular_isph
