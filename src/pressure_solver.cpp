@@ -119,19 +119,21 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
     PetscScalar *values;
     PetscInt *columns = rows->openEntries(terms.size(), &values);
     std::size_t entries = 0;
+    // the neighbour of term q, read only by the wall and surface pairs
+    auto neighbourOf = [&](std::size_t q) { return neighbour[begin + static_cast<std::int64_t>(q)]; };
     for (std::size_t q = 0; q < terms.size(); ++q) {
       const PairTerms &t = terms[q];
       const double cij = morris_row ? t.cij : t.corrected;
       // wall pairs: p_w - p_i is known, by default rho0 g . (x_w - x_i) = -rho0 g . x_ij (written out
       // here so that the default's rounding stays that of the runs made before -wall_pressure)
       if (t.kind == Neighbour::Wall) {
-        const auto w = static_cast<std::size_t>(neighbour[begin + static_cast<std::int64_t>(q)]);
+        const int w = neighbourOf(q);
         double xij[3];
-        for (int a = 0; a < 3; ++a) xij[a] = xi[a] - x[3 * w + a];
+        ctx.pair(i, w, xij);
         if (hydrostatic_walls)
           wall_term -= cij * rho0 * dot3(c.gravity.data(), xij);
         else
-          wall_term += cij * wallPressureDifference(ctx, i, w, xij);
+          wall_term += cij * wallPressureDifference(ctx, i, static_cast<std::size_t>(w), xij);
         continue;
       }
       diag += cij;
@@ -140,8 +142,7 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
         columns[entries] = t.column;
         values[entries++] = -V * cij;
       } else
-        surface_term +=
-            cij * pressure[neighbour[begin + static_cast<std::int64_t>(q)]]; // known Dirichlet value
+        surface_term += cij * pressure[neighbourOf(q)]; // known Dirichlet value
     }
     rows->keepEntries(terms.size(), entries);
     if (diag <= 0.0) diag = 1.0; // an isolated particle: p = 0
