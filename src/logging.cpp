@@ -26,7 +26,6 @@ const StepEvents &stepEvents() {
     PetscClassId id;
     PetscClassIdRegister("granular_isph step", &id);
     PetscLogEventRegister("StepContext", id, &v.context);
-    PetscLogEventRegister("OldPressureGrad", id, &v.old_gradient);
     PetscLogEventRegister("ViscRows", id, &v.visc_rows);
     PetscLogEventRegister("PpeRows", id, &v.ppe_rows);
     PetscLogEventRegister("CorrectVelocity", id, &v.correct);

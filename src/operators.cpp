@@ -75,50 +75,21 @@ bool correctionInverse(int dim, const double *m, double min_conditioning, double
   return false;
 }
 
-namespace {
-inline void pairVector(const double *x, std::size_t i, int j, double *xij) {
-  for (int a = 0; a < 3; ++a) xij[a] = x[3 * i + a] - x[3 * static_cast<std::size_t>(j) + a];
+void identityCorrections(std::size_t n, std::vector<double> *L) {
+  L->assign(9 * n, 0.0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 9; k += 4) (*L)[9 * i + static_cast<std::size_t>(k)] = 1.0;
 }
-
-// m_ab = sum V_j (grad W)_a (x_j - x_i)_b = -sum V_j F x_ij,a x_ij,b of particle i. The dimension is a
-// template parameter so that the nine sums stay in registers (with a run-time bound they lived on the
-// stack, a load and a store per entry and pair); the same products in the same order as before.
-template <int Dim>
-void momentMatrix(const OperatorContext &op, std::size_t i, double *m) {
-  const NeighborList &p = *op.pairs;
-  double s[Dim][Dim] = {};
-  for (auto k = p.begin(i); k < p.end(i); ++k) {
-    double xij[3];
-    pairVector(op.position, i, p.j[k], xij);
-    const double v = op.volume[p.j[k]] * p.f[k];
-    for (int a = 0; a < Dim; ++a)
-      for (int b = 0; b < Dim; ++b) s[a][b] -= v * xij[a] * xij[b];
-  }
-  for (int a = 0; a < Dim; ++a)
-    for (int b = 0; b < Dim; ++b) m[3 * a + b] = s[a][b];
-}
-
-} // namespace
 
 void correctionMatrices(const OperatorContext &op, std::vector<double> *L, std::size_t *singular,
                         const std::vector<std::size_t> *only) {
-  const NeighborList &p = *op.pairs;
-  const std::size_t n = p.numRows();
-  L->assign(9 * n, 0.0);
+  const std::size_t n = op.pairs->numRows();
+  identityCorrections(n, L);
   *singular = 0;
-  if (only)
-    for (std::size_t i = 0; i < n; ++i)
-      for (int k = 0; k < 9; k += 4) (*L)[9 * i + static_cast<std::size_t>(k)] = 1.0;
   const std::size_t count = only ? only->size() : n;
   for (std::size_t q = 0; q < count; ++q) {
     const std::size_t i = only ? (*only)[q] : q;
-    double m[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
-    if (op.dim == 3)
-      momentMatrix<3>(op, i, m);
-    else
-      momentMatrix<2>(op, i, m); // -dim is 2 or 3 (config.cpp)
-    // For f = a.x the uncorrected sum is m a, so L = m^-1 makes the gradient exact.
-    if (!correctionInverse(op.dim, m, op.min_conditioning, &(*L)[9 * i])) ++*singular;
+    if (!correctionMatrix(op, i, &(*L)[9 * i], [](std::int64_t, const double *) {})) ++*singular;
   }
 }
 

@@ -290,29 +290,17 @@ void removeOldPressureGradient(const IsphContext &ctx, double dt) {
       for (int a = 0; a < c.dim; ++a) vs[3 * i + a] = v[3 * i + a] + dt * c.gravity[a];
 }
 
-void oldPressureGradient(IsphContext *ctx) {
-  const double *pressure = ctx->store->real(ctx->f->pressure);
-  ctx->old_pressure_gradient.assign(3 * ctx->fluid.size(), 0.0);
-  ctx->wall_neighbour.assign(ctx->fluid.size(), 0);
-  ctx->wall_tangent_gradient.clear();
-  const auto gradients = [&] {
-    for (std::size_t k = 0; k < ctx->fluid.size(); ++k) {
-      bool wall = false;
-      pressureGradient(*ctx, ctx->fluid[k], pressure, &ctx->old_pressure_gradient[3 * k], &wall);
-      ctx->wall_neighbour[k] = wall;
-    }
-  };
-  gradients();
-  if (ctx->config->wall_pressure != WallPressure::TangentExtrapolated) return;
-  // The tangential wall pressure comes from the gradient it helps to compute: one fixed-point pass
-  // from the hydrostatic rule's gradient (a second and a fourth pass changed the 2D Poiseuille wall
-  // friction by 0.1 %). Then p^n's gradient again with it, for the predictor; the PPE and the
-  // correction use the same tangential part (lagged at p^n). Free-surface particles keep rho0 g, the
-  // hydrostatic rule: a front's tip has a few neighbours and a gradient of little meaning, and carried
-  // onto the walls it fed itself (the column collapse's tip on the bed, 3 neighbours, threw itself
-  // at 46 m/s at step 410).
+namespace {
+// The tangential wall pressure comes from the gradient it helps to compute: one fixed-point pass from
+// the hydrostatic rule's gradient (a second and a fourth pass changed the 2D Poiseuille wall friction
+// by 0.1 %). Then p^n's gradient again with it, for the predictor; the PPE and the correction use the
+// same tangential part (lagged at p^n). Free-surface particles keep rho0 g, the hydrostatic rule: a
+// front's tip has a few neighbours and a gradient of little meaning, and carried onto the walls it fed
+// itself (the column collapse's tip on the bed, 3 neighbours, threw itself at 46 m/s at step 410).
+void tangentWallPressureGradient(IsphContext *ctx) {
   const Config &c = *ctx->config;
   const double *surface = ctx->store->real(ctx->f->free_surface);
+  const double *pressure = ctx->store->real(ctx->f->pressure);
   ctx->wall_tangent_gradient.assign(3 * ctx->store->numLocal(), 0.0);
   for (std::size_t k = 0; k < ctx->fluid.size(); ++k) {
     const std::size_t i = ctx->fluid[k];
@@ -320,7 +308,43 @@ void oldPressureGradient(IsphContext *ctx) {
       ctx->wall_tangent_gradient[3 * i + a] =
           surface[i] > 0.5 ? c.rho * c.gravity[a] : ctx->old_pressure_gradient[3 * k + a];
   }
-  gradients();
+  for (std::size_t k = 0; k < ctx->fluid.size(); ++k)
+    pressureGradient(*ctx, ctx->fluid[k], pressure, &ctx->old_pressure_gradient[3 * k]);
+}
+} // namespace
+
+void correctionsAndOldPressureGradient(IsphContext *ctx, const OperatorContext &op, std::vector<double> *L,
+                                       std::size_t *singular) {
+  const NeighborList &p = *ctx->pairs;
+  const double *pressure = ctx->store->real(ctx->f->pressure), *F = p.f.data();
+  const std::int64_t *kind = ctx->store->integer(ctx->f->kind);
+  const int dim = ctx->config->dim;
+  identityCorrections(p.numRows(), L);
+  ctx->L = L->data(); // for the tangential wall rule's second gradient
+  *singular = 0;
+  ctx->old_pressure_gradient.assign(3 * ctx->fluid.size(), 0.0);
+  ctx->wall_neighbour.assign(ctx->fluid.size(), 0);
+  ctx->wall_tangent_gradient.clear(); // the first gradient takes the hydrostatic rule at walls
+  for (std::size_t k = 0; k < ctx->fluid.size(); ++k) {
+    const std::size_t i = ctx->fluid[k];
+    // pressureGradient's sum, the same products in the same order
+    double sum[3] = {0.0, 0.0, 0.0};
+    bool wall = false;
+    double *Li = &(*L)[9 * i];
+    const bool invertible = correctionMatrix(op, i, Li, [&](std::int64_t e, const double *xij) {
+      const auto j = static_cast<std::size_t>(p.j[e]);
+      const bool fluid = kind[j] == kFluid;
+      wall = wall || !fluid;
+      const double dp = fluid ? pressure[j] - pressure[i] : wallPressureDifference(*ctx, i, j, xij);
+      for (int a = 0; a < 3; ++a) sum[a] += dp * F[e] * xij[a];
+    });
+    if (!invertible) ++*singular;
+    double *grad = &ctx->old_pressure_gradient[3 * k];
+    correctedKernelGradient(Li, ctx->volume, sum, grad);
+    for (int a = dim; a < 3; ++a) grad[a] = 0.0;
+    ctx->wall_neighbour[k] = wall;
+  }
+  if (ctx->config->wall_pressure == WallPressure::TangentExtrapolated) tangentWallPressureGradient(ctx);
 }
 
 void correctVelocity(const IsphContext &ctx, double dt) {

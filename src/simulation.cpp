@@ -390,7 +390,7 @@ double Simulation::chooseDt() const {
   return dt;
 }
 
-PetscErrorCode Simulation::isphContext(IsphContext *ctx, PetscInt *nlocal) {
+PetscErrorCode Simulation::isphContext(IsphContext *ctx, PetscInt *nlocal, bool old_pressure_gradient) {
   PetscFunctionBeginUser;
   PetscCall(PetscLogEventBegin(stepEvents().context, 0, 0, 0, 0));
   ctx->config = &config_;
@@ -422,7 +422,10 @@ PetscErrorCode Simulation::isphContext(IsphContext *ctx, PetscInt *nlocal) {
   OperatorContext op{config_.dim,   &neighbors_, store_.real(fields_.position),
                      volume.data(), config_.h(), config_.correction_min_conditioning};
   std::size_t singular = 0;
-  correctionMatrices(op, &correction_, &singular, &ctx->fluid);
+  if (old_pressure_gradient)
+    correctionsAndOldPressureGradient(ctx, op, &correction_, &singular);
+  else
+    correctionMatrices(op, &correction_, &singular, &ctx->fluid);
   ctx->L = correction_.data();
   PetscCall(PetscLogEventEnd(stepEvents().context, 0, 0, 0, 0));
   PetscFunctionReturn(0);
@@ -528,10 +531,7 @@ PetscErrorCode Simulation::isphStep(double dt) {
   PetscFunctionBeginUser;
   IsphContext ctx;
   PetscInt nlocal = 0;
-  PetscCall(isphContext(&ctx, &nlocal));
-  PetscCall(PetscLogEventBegin(stepEvents().old_gradient, 0, 0, 0, 0));
-  oldPressureGradient(&ctx);
-  PetscCall(PetscLogEventEnd(stepEvents().old_gradient, 0, 0, 0, 0));
+  PetscCall(isphContext(&ctx, &nlocal, true));
   // 1a. viscous predictor
   PetscCall(viscousPredict(&ctx, dt, nlocal));
   if (config_.viscosity_scheme == ViscosityScheme::Explicit) PetscCall(checkExplicitGrowth(ctx, dt));

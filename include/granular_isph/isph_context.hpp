@@ -25,13 +25,13 @@ struct IsphContext {
   // grad p^n of the fluid particles in row order (3 each): computed once per step, used by the
   // predictor and removed again before the PPE
   std::vector<double> old_pressure_gradient;
-  // per row: 1 where a neighbour is a wall or structure particle (oldPressureGradient fills it); the
-  // wall guards scan only those rows' pairs. Empty: every row is scanned.
+  // per row: 1 where a neighbour is a wall or structure particle (correctionsAndOldPressureGradient fills
+  // it); the wall guards scan only those rows' pairs. Empty: every row is scanned.
   std::vector<char> wall_neighbour;
   bool mayTouchWall(std::size_t row) const { return wall_neighbour.empty() || wall_neighbour[row]; }
   // -wall_pressure tangent_extrapolated: per local particle (3 each), the gradient whose wall-tangential
-  // part the wall pairs of a fluid particle carry (oldPressureGradient fills the fluid's). Empty: the
-  // hydrostatic rule.
+  // part the wall pairs of a fluid particle carry (correctionsAndOldPressureGradient fills the fluid's).
+  // Empty: the hydrostatic rule.
   std::vector<double> wall_tangent_gradient;
   double volume = 0.0;          // dx^dim
   double eta2 = 0.0;            // (0.01 h)^2, guards r -> 0 in the Laplacian

@@ -54,6 +54,48 @@ bool correctionInverse(int dim, const double *m, double min_conditioning, double
 void summationDensity(const NeighborList &pairs, const double *mass, double w0, std::size_t nowned,
                       double *density);
 
+// x_ij = x_i - x_j from 3 positions per particle.
+inline void pairVector(const double *x, std::size_t i, int j, double *xij) {
+  for (int a = 0; a < 3; ++a) xij[a] = x[3 * i + a] - x[3 * static_cast<std::size_t>(j) + a];
+}
+
+// m_ab = sum V_j (grad W)_a (x_j - x_i)_b = -sum V_j F x_ij,a x_ij,b of particle i (row-major 3x3, the
+// leading Dim x Dim block). each_pair(k, x_ij) is called for every pair k of i, so that a caller's own
+// sums over the same pairs need no second pass over them. The dimension is a template parameter so
+// that the nine sums stay in registers (with a run-time bound they lived on the stack).
+template <int Dim, class EachPair>
+void momentMatrix(const OperatorContext &op, std::size_t i, double *m, EachPair each_pair) {
+  const NeighborList &p = *op.pairs;
+  double s[Dim][Dim] = {};
+  for (auto k = p.begin(i); k < p.end(i); ++k) {
+    double xij[3];
+    pairVector(op.position, i, p.j[k], xij);
+    const double v = op.volume[p.j[k]] * p.f[k];
+    for (int a = 0; a < Dim; ++a)
+      for (int b = 0; b < Dim; ++b) s[a][b] -= v * xij[a] * xij[b];
+    each_pair(k, xij);
+  }
+  for (int a = 0; a < 9; ++a) m[a] = 0.0;
+  for (int a = 0; a < Dim; ++a)
+    for (int b = 0; b < Dim; ++b) m[3 * a + b] = s[a][b];
+}
+
+// L_i of particle i (correctionInverse of its moment matrix, each_pair as in momentMatrix); false where
+// L_i is the identity for a singular or ill-conditioned moment matrix.
+template <class EachPair>
+bool correctionMatrix(const OperatorContext &op, std::size_t i, double *L, EachPair each_pair) {
+  double m[9];
+  if (op.dim == 3)
+    momentMatrix<3>(op, i, m, each_pair);
+  else
+    momentMatrix<2>(op, i, m, each_pair); // -dim is 2 or 3 (config.cpp)
+  // For f = a.x the uncorrected sum is m a, so L = m^-1 makes the gradient exact.
+  return correctionInverse(op.dim, m, op.min_conditioning, L);
+}
+
+// n identity matrices (row-major 3x3), which correctionMatrix then overwrites where it is computed.
+void identityCorrections(std::size_t n, std::vector<double> *L);
+
 // Correction matrices (9 values per owned particle, row-major 3x3). Where the moment matrix is
 // singular or ill-conditioned (correctionInverse) L_i = identity and `singular` counts it. With
 // `only`, just those particles' matrices are computed (the ISPH step needs the fluid's); the others

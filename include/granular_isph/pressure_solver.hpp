@@ -33,6 +33,7 @@
 // for linear fields, so for the hydrostatic one) and the same wall pressures.
 #include "granular_isph/isph_context.hpp"
 #include "granular_isph/linear_system.hpp"
+#include "granular_isph/operators.hpp"
 
 namespace granular_isph {
 
@@ -67,9 +68,13 @@ void setSurfacePressure(const IsphContext &ctx);
 void pressureGradient(const IsphContext &ctx, std::size_t i, const double *field, double *grad,
                       bool *wall_neighbour = nullptr);
 
-// ctx->old_pressure_gradient = grad p^n of the fluid particles (pressure gathered to the ghosts), and
-// ctx->wall_neighbour on the way.
-void oldPressureGradient(IsphContext *ctx);
+// The fluid's correction matrices into L (the identity elsewhere; `singular` counts the fluid particles
+// left with it, as correctionMatrices), ctx->old_pressure_gradient = grad p^n of the fluid particles
+// (pressure gathered to the ghosts; pressureGradient's values) and ctx->wall_neighbour, in one pass over
+// the pairs: grad p_i = V L_i sum_j dp_ij F_ij x_ij needs L_i only once its sum is done, so the moment
+// matrix's pass carries the sum (a pass of its own was 3-4 % of a step at 400k particles).
+void correctionsAndOldPressureGradient(IsphContext *ctx, const OperatorContext &op, std::vector<double> *L,
+                                       std::size_t *singular);
 
 // v^ = v* + dt/rho0 grad p^n (fluid; ctx.old_pressure_gradient) and v^ = v_wall + dt g (walls).
 void removeOldPressureGradient(const IsphContext &ctx, double dt);

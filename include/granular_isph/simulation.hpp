@@ -62,8 +62,10 @@ public:
   const ViscousReport &lastViscousReport() const { return visc_report_; }
   const SolveReport &lastPressureReport() const { return ppe_report_; }
   const PicardReport &lastPicardReport() const { return picard_report_; }
-  // The context of the current state, for the ISPH operators (and tests).
-  PetscErrorCode isphContext(IsphContext *ctx, PetscInt *nlocal_rows);
+  // The context of the current state, for the ISPH operators (and tests); with old_pressure_gradient
+  // also grad p^n (ctx->old_pressure_gradient, ctx->wall_neighbour), computed in the correction
+  // matrices' pass over the pairs.
+  PetscErrorCode isphContext(IsphContext *ctx, PetscInt *nlocal_rows, bool old_pressure_gradient = false);
 
 private:
   PetscErrorCode decompose(PetscBool owner_known);
