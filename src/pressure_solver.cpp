@@ -250,8 +250,12 @@ void setSurfacePressure(const IsphContext &ctx) {
   }
 }
 
-void pressureGradient(const IsphContext &ctx, std::size_t i, const double *field, double *grad,
-                      bool *wall_neighbour) {
+namespace {
+// pressureGradient, with each_pair(e, j, x_ij) called for every pair e of i (a caller's sums over the
+// same pairs, without a pass of their own)
+template <class EachPair>
+void pressureGradientWith(const IsphContext &ctx, std::size_t i, const double *field, double *grad,
+                          bool *wall_neighbour, EachPair each_pair) {
   const Config &c = *ctx.config;
   const NeighborList &p = *ctx.pairs;
   grad[0] = grad[1] = grad[2] = 0.0;
@@ -269,10 +273,17 @@ void pressureGradient(const IsphContext &ctx, std::size_t i, const double *field
     wall = wall || !fluid;
     const double dp = fluid ? field[j] - field[i] : wallPressureDifference(ctx, i, j, xij);
     for (int a = 0; a < 3; ++a) sum[a] += dp * F[e] * xij[a];
+    each_pair(e, j, xij);
   }
   correctedKernelGradient(Li, ctx.volume, sum, grad);
   for (int a = c.dim; a < 3; ++a) grad[a] = 0.0;
   if (wall_neighbour) *wall_neighbour = wall;
+}
+} // namespace
+
+void pressureGradient(const IsphContext &ctx, std::size_t i, const double *field, double *grad,
+                      bool *wall_neighbour) {
+  pressureGradientWith(ctx, i, field, grad, wall_neighbour, [](std::int64_t, std::size_t, const double *) {});
 }
 
 void removeOldPressureGradient(const IsphContext &ctx, double dt) {
@@ -347,14 +358,28 @@ void correctionsAndOldPressureGradient(IsphContext *ctx, const OperatorContext &
   if (ctx->config->wall_pressure == WallPressure::TangentExtrapolated) tangentWallPressureGradient(ctx);
 }
 
-void correctVelocity(const IsphContext &ctx, double dt) {
+void correctVelocity(const IsphContext &ctx, double dt, std::vector<ShiftSums> *shift_sums) {
   const Config &c = *ctx.config;
   ParticleStore &s = *ctx.store;
   const double *vs = s.real(ctx.f->velocity_star), *pressure = s.real(ctx.f->pressure);
+  const double *surface = s.real(ctx.f->free_surface);
   double *v = s.real(ctx.f->velocity);
-  for (std::size_t i : ctx.fluid) {
+  if (shift_sums) shift_sums->assign(ctx.fluid.size(), ShiftSums{});
+  const ShiftPairs shift_pairs(ctx);
+  for (std::size_t k = 0; k < ctx.fluid.size(); ++k) {
+    const std::size_t i = ctx.fluid[k];
     double grad[3];
-    pressureGradient(ctx, i, pressure, grad);
+    if (shift_sums) {
+      ShiftSums *sums = &(*shift_sums)[k];
+      const bool interior = surface[i] < 0.5;
+      pressureGradientWith(ctx, i, pressure, grad, nullptr,
+                           [&](std::int64_t e, std::size_t j, const double *xij) {
+                             const double r2 = xij[0] * xij[0] + xij[1] * xij[1] + xij[2] * xij[2];
+                             shift_pairs.add(sums, interior, e, j, xij, r2);
+                           });
+    } else {
+      pressureGradient(ctx, i, pressure, grad);
+    }
     for (int a = 0; a < 3; ++a) v[3 * i + a] = a < c.dim ? vs[3 * i + a] - dt / c.rho * grad[a] : 0.0;
   }
 }

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
 namespace granular_isph {
 
@@ -32,43 +31,27 @@ void keepOffWalls(const IsphContext &ctx, std::size_t i, double *dr) {
 }
 } // namespace
 
-void shiftParticles(const IsphContext &ctx, double dt, std::vector<double> *shift) {
+ShiftPairs::ShiftPairs(const IsphContext &ctx)
+    : W_(ctx.pairs->w.data()), F_(ctx.pairs->f.data()), surface_(ctx.store->real(ctx.f->free_surface)),
+      kind_(ctx.store->integer(ctx.f->kind)), w_dx_(ctx.kernel->value(ctx.config->dx)), V_(ctx.volume) {}
+
+void shiftParticles(const IsphContext &ctx, double dt, const std::vector<ShiftSums> &sums,
+                    std::vector<double> *shift) {
   const Config &c = *ctx.config;
-  const NeighborList &p = *ctx.pairs;
   ParticleStore &s = *ctx.store;
   const double *v = s.real(ctx.f->velocity), *surface = s.real(ctx.f->free_surface);
-  const double w_dx = ctx.kernel->value(c.dx), R = 0.2, V = ctx.volume, h = c.h();
-  const double cap = c.shifting_max * c.dx;
+  const double h = c.h(), cap = c.shifting_max * c.dx;
   shift->assign(3 * s.numOwned(), 0.0);
   const double *surface_normal = s.real(ctx.f->surface_normal);
-  // the hot loop's arrays in locals (ctx's accessors reload them through the store for every pair)
-  const double *x = s.real(ctx.f->position), *W = p.w.data(), *F = p.f.data();
-  const std::int64_t *kind = s.integer(ctx.f->kind);
-  const int *neighbour = p.j.data();
   for (std::size_t k = 0; k < ctx.fluid.size(); ++k) {
     const std::size_t i = ctx.fluid[k];
     // surface particles shift along their surface; particles within a support of the surface along
     // the surface of their nearest surface neighbour (Lind et al. 2012, section 3.3)
-    const double *n = surface[i] > 0.5 ? &surface_normal[3 * i] : nullptr;
-    double nearest = std::numeric_limits<double>::max();
-    double gc[3] = {0, 0, 0};
-    const bool interior = surface[i] < 0.5;
-    for (auto e = p.begin(i); e < p.end(i); ++e) {
-      const auto j = static_cast<std::size_t>(neighbour[e]);
-      // as ctx.pair
-      double xij[3], r2 = 0.0;
-      for (int a = 0; a < 3; ++a) {
-        xij[a] = x[3 * i + a] - x[3 * j + a];
-        r2 += xij[a] * xij[a];
-      }
-      if (interior && kind[j] == kFluid && surface[j] > 0.5 && r2 < nearest) {
-        nearest = r2;
-        n = &surface_normal[3 * j];
-      }
-      const double ratio = W[e] / w_dx;
-      const double weight = V * (1.0 + R * ratio * ratio * ratio * ratio) * F[e];
-      for (int a = 0; a < 3; ++a) gc[a] += weight * xij[a];
-    }
+    const ShiftSums &sum = sums[k];
+    const double *n = surface[i] > 0.5   ? &surface_normal[3 * i]
+                      : sum.nearest >= 0 ? &surface_normal[3 * static_cast<std::size_t>(sum.nearest)]
+                                         : nullptr;
+    double gc[3] = {sum.grad_c[0], sum.grad_c[1], sum.grad_c[2]};
     if (n) {
       const double gn = gc[0] * n[0] + gc[1] * n[1] + gc[2] * n[2];
       for (int a = 0; a < 3; ++a) gc[a] -= gn * n[a];

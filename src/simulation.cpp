@@ -538,8 +538,10 @@ PetscErrorCode Simulation::isphStep(double dt) {
   // 1b. pressure Poisson equation for p^{n+1} from v^ = v* + dt grad p^n / rho0, and projection
   removeOldPressureGradient(ctx, dt);
   PetscCall(pressureSolve(ctx, dt, nlocal));
+  const bool shifting = config_.shifting_coefficient > 0;
+  std::vector<ShiftSums> shift_sums;
   PetscCall(PetscLogEventBegin(stepEvents().correct, 0, 0, 0, 0));
-  correctVelocity(ctx, dt);
+  correctVelocity(ctx, dt, shifting ? &shift_sums : nullptr);
   PetscCall(PetscLogEventEnd(stepEvents().correct, 0, 0, 0, 0));
   double contact[4] = {0.0, 0.0, 0.0, 0.0}; // impulse on the walls, then the particle count
   PetscCall(PetscLogEventBegin(stepEvents().contact, 0, 0, 0, 0));
@@ -555,7 +557,7 @@ PetscErrorCode Simulation::isphStep(double dt) {
   // 1c. positions, with particle shifting
   std::vector<double> shift;
   PetscCall(PetscLogEventBegin(stepEvents().shifting, 0, 0, 0, 0));
-  if (config_.shifting_coefficient > 0) shiftParticles(ctx, dt, &shift);
+  if (shifting) shiftParticles(ctx, dt, shift_sums, &shift);
   PetscCall(PetscLogEventEnd(stepEvents().shifting, 0, 0, 0, 0));
   double *x = store_.real(fields_.position);
   const double *v = store_.real(fields_.velocity);

@@ -34,6 +34,7 @@
 #include "granular_isph/isph_context.hpp"
 #include "granular_isph/linear_system.hpp"
 #include "granular_isph/operators.hpp"
+#include "granular_isph/shifting.hpp"
 
 namespace granular_isph {
 
@@ -79,8 +80,9 @@ void correctionsAndOldPressureGradient(IsphContext *ctx, const OperatorContext &
 // v^ = v* + dt/rho0 grad p^n (fluid; ctx.old_pressure_gradient) and v^ = v_wall + dt g (walls).
 void removeOldPressureGradient(const IsphContext &ctx, double dt);
 
-// v^{n+1} = v^ - dt/rho0 grad p^{n+1} for the owned fluid particles (pressure gathered to the ghosts).
-void correctVelocity(const IsphContext &ctx, double dt);
+// v^{n+1} = v^ - dt/rho0 grad p^{n+1} for the owned fluid particles (pressure gathered to the ghosts),
+// and, with shift_sums, the shifting's pair sums of each fluid particle on the way (shifting.hpp).
+void correctVelocity(const IsphContext &ctx, double dt, std::vector<ShiftSums> *shift_sums = nullptr);
 
 // Non-penetration: a fluid particle closer than dx/2 to a wall face (through the wall particles'
 // normals and depths) loses the part of its velocity, relative to the wall, that points into the wall.
