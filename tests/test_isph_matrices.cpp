@@ -161,6 +161,42 @@ TEST_P(IsphMatrices, WallTermIsTangentialAndLagsNothingAtAxisWalls) {
   ASSERT_EQ(MatDestroy(&A), 0);
 }
 
+// The step's gradient of p^n, summed in the correction matrices' pass (isphContext with
+// old_pressure_gradient), equals pressureGradient's to the last bit, and so do the correction
+// matrices and the rows next to walls. The pressure is a function of the particle id (owners and
+// ghosts agree) plus the hydrostatic part, so that the wall pairs' rule contributes.
+TEST_P(IsphMatrices, OldPressureGradientInTheCorrectionPassIsPressureGradients) {
+  const int dim = GetParam();
+  Config c = channel(dim);
+  Simulation s(PETSC_COMM_WORLD, c);
+  ASSERT_EQ(s.setUp(), 0);
+  const std::int64_t *id = s.store().integer(s.fields().id);
+  double *p = s.store().real(s.fields().pressure);
+  const double *x = s.store().real(s.fields().position);
+  for (std::size_t i = 0; i < s.store().numLocal(); ++i)
+    p[i] = 100.0 * std::sin(0.37 * static_cast<double>(id[i])) - c.rho * c.gravity[1] * x[3 * i + 1];
+  IsphContext plain, fused;
+  PetscInt nlocal = 0;
+  ASSERT_EQ(s.isphContext(&plain, &nlocal), 0);
+  const std::vector<double> L(plain.L, plain.L + 9 * s.store().numOwned());
+  ASSERT_EQ(s.isphContext(&fused, &nlocal, true), 0);
+  ASSERT_EQ(fused.old_pressure_gradient.size(), 3 * fused.fluid.size());
+  int differ = 0, walls = 0;
+  for (std::size_t k = 0; k < fused.fluid.size(); ++k) {
+    const std::size_t i = fused.fluid[k];
+    double grad[3];
+    bool wall = false;
+    pressureGradient(fused, i, p, grad, &wall);
+    for (int a = 0; a < 3; ++a) differ += grad[a] != fused.old_pressure_gradient[3 * k + a];
+    for (int e = 0; e < 9; ++e)
+      differ += L[9 * i + static_cast<std::size_t>(e)] != fused.L[9 * i + static_cast<std::size_t>(e)];
+    differ += wall != static_cast<bool>(fused.wall_neighbour[k]);
+    walls += wall;
+  }
+  EXPECT_EQ(differ, 0);
+  EXPECT_GT(walls, 0) << "no row next to a wall: the wall rule is not exercised";
+}
+
 INSTANTIATE_TEST_SUITE_P(Dimensions, IsphMatrices, ::testing::Values(2, 3));
 
 // Variable viscosity (six decades between neighbours, a function of the particle id so that owners
