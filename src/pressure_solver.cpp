@@ -251,33 +251,53 @@ void setSurfacePressure(const IsphContext &ctx) {
 }
 
 namespace {
+// The gradient of a pressure field at particle i, pair by pair: sum_j V dp_j L_i grad W_ij =
+// V L_i sum_j dp_j F_ij x_ij, and L_i is the same for every pair, so it is applied once to the sum
+// (3 products a pair instead of 12). Wall pairs take wallPressureDifference. Shared by the passes that
+// take the sum on their own (pressureGradient) and inside another pass over the same pairs (the
+// correction matrices').
+class PressureGradientSum {
+public:
+  PressureGradientSum(const IsphContext &ctx, const double *field, std::size_t i)
+      : ctx_(ctx), field_(field), F_(ctx.pairs->f.data()), kind_(ctx.store->integer(ctx.f->kind)), i_(i) {}
+  void add(std::int64_t e, std::size_t j, const double *xij) {
+    const bool fluid = kind_[j] == kFluid;
+    wall_ = wall_ || !fluid;
+    const double dp = fluid ? field_[j] - field_[i_] : wallPressureDifference(ctx_, i_, j, xij);
+    for (int a = 0; a < 3; ++a) sum_[a] += dp * F_[e] * xij[a];
+  }
+  void finish(const double *Li, double *grad) const {
+    correctedKernelGradient(Li, ctx_.volume, sum_, grad);
+    for (int a = ctx_.config->dim; a < 3; ++a) grad[a] = 0.0;
+  }
+  bool wallNeighbour() const { return wall_; } // whether any neighbour is not fluid
+
+private:
+  const IsphContext &ctx_;
+  const double *field_, *F_;
+  const std::int64_t *kind_;
+  std::size_t i_;
+  double sum_[3] = {0.0, 0.0, 0.0};
+  bool wall_ = false;
+};
+
 // pressureGradient, with each_pair(e, j, x_ij) called for every pair e of i (a caller's sums over the
 // same pairs, without a pass of their own)
 template <class EachPair>
 void pressureGradientWith(const IsphContext &ctx, std::size_t i, const double *field, double *grad,
                           bool *wall_neighbour, EachPair each_pair) {
-  const Config &c = *ctx.config;
   const NeighborList &p = *ctx.pairs;
-  grad[0] = grad[1] = grad[2] = 0.0;
-  bool wall = false;
-  const double *x = ctx.store->real(ctx.f->position), *F = p.f.data(), *Li = ctx.L + 9 * i;
-  const std::int64_t *kind = ctx.store->integer(ctx.f->kind);
-  // sum_j V dp_j L_i grad W_ij = V L_i sum_j dp_j F_ij x_ij: L_i is the same for every pair, so it is
-  // applied once to the sum (3 products a pair instead of 12)
-  double sum[3] = {0.0, 0.0, 0.0};
+  const double *x = ctx.store->real(ctx.f->position);
+  PressureGradientSum gradient(ctx, field, i);
   for (auto e = p.begin(i); e < p.end(i); ++e) {
     const auto j = static_cast<std::size_t>(p.j[e]);
     double xij[3];
     for (int a = 0; a < 3; ++a) xij[a] = x[3 * i + a] - x[3 * j + a];
-    const bool fluid = kind[j] == kFluid;
-    wall = wall || !fluid;
-    const double dp = fluid ? field[j] - field[i] : wallPressureDifference(ctx, i, j, xij);
-    for (int a = 0; a < 3; ++a) sum[a] += dp * F[e] * xij[a];
+    gradient.add(e, j, xij);
     each_pair(e, j, xij);
   }
-  correctedKernelGradient(Li, ctx.volume, sum, grad);
-  for (int a = c.dim; a < 3; ++a) grad[a] = 0.0;
-  if (wall_neighbour) *wall_neighbour = wall;
+  gradient.finish(ctx.L + 9 * i, grad);
+  if (wall_neighbour) *wall_neighbour = gradient.wallNeighbour();
 }
 } // namespace
 
@@ -327,9 +347,7 @@ void tangentWallPressureGradient(IsphContext *ctx) {
 void correctionsAndOldPressureGradient(IsphContext *ctx, const OperatorContext &op, std::vector<double> *L,
                                        std::size_t *singular) {
   const NeighborList &p = *ctx->pairs;
-  const double *pressure = ctx->store->real(ctx->f->pressure), *F = p.f.data();
-  const std::int64_t *kind = ctx->store->integer(ctx->f->kind);
-  const int dim = ctx->config->dim;
+  const double *pressure = ctx->store->real(ctx->f->pressure);
   identityCorrections(p.numRows(), L);
   ctx->L = L->data(); // for the tangential wall rule's second gradient
   *singular = 0;
@@ -338,22 +356,14 @@ void correctionsAndOldPressureGradient(IsphContext *ctx, const OperatorContext &
   ctx->wall_tangent_gradient.clear(); // the first gradient takes the hydrostatic rule at walls
   for (std::size_t k = 0; k < ctx->fluid.size(); ++k) {
     const std::size_t i = ctx->fluid[k];
-    // pressureGradient's sum, the same products in the same order
-    double sum[3] = {0.0, 0.0, 0.0};
-    bool wall = false;
+    PressureGradientSum gradient(*ctx, pressure, i);
     double *Li = &(*L)[9 * i];
     const bool invertible = correctionMatrix(op, i, Li, [&](std::int64_t e, const double *xij) {
-      const auto j = static_cast<std::size_t>(p.j[e]);
-      const bool fluid = kind[j] == kFluid;
-      wall = wall || !fluid;
-      const double dp = fluid ? pressure[j] - pressure[i] : wallPressureDifference(*ctx, i, j, xij);
-      for (int a = 0; a < 3; ++a) sum[a] += dp * F[e] * xij[a];
+      gradient.add(e, static_cast<std::size_t>(p.j[e]), xij);
     });
     if (!invertible) ++*singular;
-    double *grad = &ctx->old_pressure_gradient[3 * k];
-    correctedKernelGradient(Li, ctx->volume, sum, grad);
-    for (int a = dim; a < 3; ++a) grad[a] = 0.0;
-    ctx->wall_neighbour[k] = wall;
+    gradient.finish(Li, &ctx->old_pressure_gradient[3 * k]);
+    ctx->wall_neighbour[k] = gradient.wallNeighbour();
   }
   if (ctx->config->wall_pressure == WallPressure::TangentExtrapolated) tangentWallPressureGradient(ctx);
 }
