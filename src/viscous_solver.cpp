@@ -21,20 +21,20 @@ void ViscousSolver::setReuse(PetscInt max_operators, double growth) {
 }
 
 PetscErrorCode ViscousSolver::setUp(MPI_Comm comm, bool coupled, PcMatrix pc_matrix, double pc_threshold,
-                                    double jacobi_margin) {
+                                    double jacobi_margin, PetscReal rtol) {
   PetscFunctionBeginUser;
   comm_ = comm;
-  PetscCall(solver_.setUp(comm, "visc_", KSPCG, kDefaultRtol));
+  PetscCall(solver_.setUp(comm, "visc_", KSPCG, rtol));
   solver_.setPcMatrix(pc_matrix, pc_threshold);
   solver_.setJacobiMargin(jacobi_margin);
   for (LinearSolver &s : component_solver_) {
     // the margin rule is solver_'s: its Jacobi operators are solved in one block for all components
-    PetscCall(s.setUp(comm, "visc_", KSPCG, kDefaultRtol));
+    PetscCall(s.setUp(comm, "visc_", KSPCG, rtol));
     s.setPcMatrix(pc_matrix, pc_threshold);
   }
   if (coupled) {
     // the full-stress term makes the matrix non-symmetric
-    PetscCall(coupled_solver_.setUp(comm, "visc_", KSPGMRES, kDefaultRtol));
+    PetscCall(coupled_solver_.setUp(comm, "visc_", KSPGMRES, rtol));
     coupled_solver_.setPcMatrix(pc_matrix, pc_threshold);
     coupled_solver_.setJacobiMargin(jacobi_margin);
     coupled_ready_ = true;

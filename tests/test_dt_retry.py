@@ -24,8 +24,9 @@ import poiseuille_check as pc
 
 CASE = os.path.join(lib.INPUT_DIR, "poiseuille_2d_newtonian.opts")
 DT = 1e-3  # the case file's -dt
-# from v^n: the default guess (the last step's increment) needs fewer than 12 iterations at every step
-CAP = ["-visc_ksp_max_it", "12", "-visc_guess", "velocity"]
+# from v^n: the default guess (the last step's increment) needs fewer than 12 iterations at every step;
+# at rtol 1e-8 (the Newtonian default, 1e-6, needs fewer than 12 at dt as well)
+CAP = ["-visc_ksp_max_it", "12", "-visc_guess", "velocity", "-visc_ksp_rtol", "1e-8"]
 
 
 def read_steps_csv(output_dir):

@@ -6,7 +6,8 @@
  - start-up: |u - u_series| <= 1 % of u_max at y/L = 0.1, 0.25, 0.5 at the tabulated times of
    benchmarks.md section 1.2 (t / tau_1 = 0.222 ... 9.87), with dt = tau_1 / 100;
  - the series itself reproduces the tabulated u/v0 of benchmarks.md to 1e-4;
- - rank independence: 2 ranks equal 1 rank to 100 rtol u_max (the solvers' default rtol 1e-8: 1e-6);
+ - rank independence: 2 ranks equal 1 rank to 100 rtol u_max (rtol the viscous solve's default of a
+   Newtonian scene, 1e-6: 1e-4 u_max; the pressure solve's 1e-8 is tighter);
  - implicit against explicit at nu dt / dx^2 = 10: implicit matches the steady profile within 1 %,
    explicit detects its instability and stops with one line and a non-zero exit."""
 import os
@@ -22,7 +23,9 @@ import poiseuille_check as pc
 CASE = os.path.join(lib.INPUT_DIR, "poiseuille_2d_newtonian.opts")
 F, NU, L = 1000.0 / 0.6 / 1000.0, 0.1, 0.13
 UMAX = F * L**2 / (8 * NU)
-RTOL = 1e-8  # default -visc_ksp_rtol and -ppe_ksp_rtol (kDefaultRtol, include/granular_isph/linear_system.hpp)
+# default -visc_ksp_rtol of a Newtonian scene (kNewtonianViscousRtol, include/granular_isph/linear_system.hpp);
+# the channel's flow is the viscous solve's, and -ppe_ksp_rtol (1e-8) is tighter
+RTOL = 1e-6
 TAU1 = L**2 / (np.pi**2 * NU)
 # benchmarks.md 1.2 (Morris set, tau_1 = 0.1013 s): t [s] -> u/v0 at y/L = 0.10, 0.25, 0.50
 TABLE = {0.0225: (0.10037, 0.16192, 0.17862), 0.0450: (0.15488, 0.28144, 0.33877),
@@ -75,7 +78,8 @@ def main():
                     abs(t["wall_friction_ratio"] - 1) <= 0.01 and t["l2_error"] <= 0.01))
     a, b = lib.read_step(outs[1]), lib.read_step(outs[2])
     diff = np.max(np.abs(a["velocity"] - b["velocity"])) / UMAX
-    limit = 100 * RTOL  # to solver tolerance: the difference scales with rtol (9.5e-10 at 1e-10, 1.6e-8 at 1e-8)
+    # to solver tolerance: the difference scales with rtol (9.5e-10 at 1e-10, 1.6e-8 at 1e-8, 1.1e-7 at 1e-6)
+    limit = 100 * RTOL
     results.append((f"2 ranks equal 1 rank: max velocity difference {diff:.1e} u_max <= {limit:.0e}", diff <= limit))
     # the viscous solve's guess v^n + dt (v* - v^n)/dt of the last step (-visc_guess last_increment, the
     # default) against v^n: the same flow to solver tolerance, and near the steady state fewer iterations

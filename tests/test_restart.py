@@ -66,8 +66,9 @@ def main():
     # the ISPH step with a force probe: fields and probes/<name>.csv continue bit for bit when every step
     # builds its own preconditioners; with the default reuse across steps (-visc_pc_reuse,
     # -ppe_pc_reuse) a restart builds fresh ones where the straight run reuses older ones, so the runs
-    # agree to solver tolerance (rtol 1e-8): within 1e-6 dx, 1e-6 g dt, 1e-6 rho g H and 1e-6 of the
-    # probe force (measured: 1.6e-9 dx, 3.2e-9 g dt, 1.7e-9 rho g H, 2.5e-9)
+    # agree to solver tolerance (viscous rtol 1e-6, this Newtonian tank's default; pressure 1e-8): within
+    # 1e-6 dx, 1e-6 g dt, 1e-6 rho g H and 1e-6 of the probe force (measured: 7.5e-8 dx, 3.0e-7 g dt,
+    # 2.1e-7 rho g H, 2.9e-7; at viscous rtol 1e-8 1.6e-9 dx, 3.2e-9 g dt, 1.7e-9 rho g H, 2.5e-9)
     tank = ["-dim", "2", "-dx", "0.02", "-nu", "0.01", "-domain_lo", "-0.07,-0.07", "-domain_hi", "0.47,0.4",
             "-wall_box_0", "0,0,0.4,0.3", "-wall_box_0_faces", "xlo,ylo", "-solid_box_0", "0.4,-0.06,0.46,0.3",
             "-solid_box_0_kind", "structure", "-fluid_box_0", "0,0,0.4,0.2", "-dt", "0.01", "-output_interval", "0.05"]

@@ -37,8 +37,9 @@ struct ViscousReport {
 class ViscousSolver {
 public:
   // coupled: the scene has a varying viscosity and the full stress (the coupled system is set up too).
+  // rtol: the default relative tolerance (-visc_ksp_rtol overrides it).
   PetscErrorCode setUp(MPI_Comm comm, bool coupled, PcMatrix pc_matrix, double pc_threshold,
-                       double jacobi_margin);
+                       double jacobi_margin, PetscReal rtol);
   // Writes velocity_star for the owned particles (walls: their own velocity), starting from the fluid's
   // velocity_star as the initial guess. same_pattern: the pairs are those of the last call (a Picard
   // iteration), so the matrix keeps its structure and only its values are refilled. skip_below >= 0
