@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace granular_isph {
 
@@ -58,6 +59,30 @@ bool CellGrid::neighbour(const std::array<int, 3> &c, const std::array<int, 3> &
   }
   *index = indexOf(w);
   return true;
+}
+
+void orderByCell(std::int64_t ncells, const std::vector<std::int64_t> &cell, const double *x,
+                 const std::int64_t *ids, std::vector<std::size_t> *order) {
+  std::vector<std::int64_t> start(static_cast<std::size_t>(ncells) + 1, 0);
+  for (std::size_t i : *order) ++start[static_cast<std::size_t>(cell[i]) + 1];
+  for (std::int64_t c = 0; c < ncells; ++c) start[c + 1] += start[c];
+  std::vector<std::size_t> sorted(order->size());
+  {
+    std::vector<std::int64_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t i : *order) sorted[static_cast<std::size_t>(fill[cell[i]]++)] = i;
+  }
+  auto before = [&](std::size_t a, std::size_t b) {
+    return x[3 * a] != x[3 * b] ? x[3 * a] < x[3 * b] : ids[a] < ids[b];
+  };
+  for (std::int64_t c = 0; c < ncells; ++c)
+    for (std::int64_t k = start[c] + 1; k < start[c + 1]; ++k) {
+      const std::size_t v = sorted[static_cast<std::size_t>(k)];
+      std::int64_t m = k;
+      for (; m > start[c] && before(v, sorted[static_cast<std::size_t>(m - 1)]); --m)
+        sorted[static_cast<std::size_t>(m)] = sorted[static_cast<std::size_t>(m - 1)];
+      sorted[static_cast<std::size_t>(m)] = v;
+    }
+  order->swap(sorted);
 }
 
 } // namespace granular_isph

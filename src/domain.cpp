@@ -165,11 +165,7 @@ PetscErrorCode Domain::migrate(ParticleStore *store, int position, int id, int g
   const std::int64_t *ids = store->integer(id);
   std::vector<std::int64_t> cell(store->numLocal());
   for (auto i : keep) cell[i] = grid_.cellOf(&x[3 * i]);
-  std::sort(keep.begin(), keep.end(), [&](std::size_t a, std::size_t b) {
-    if (cell[a] != cell[b]) return cell[a] < cell[b];
-    if (x[3 * a] != x[3 * b]) return x[3 * a] < x[3 * b];
-    return ids[a] < ids[b];
-  });
+  orderByCell(grid_.numCells(), cell, x, ids, &keep);
   store->permuteOwned(keep);
   // 4. rows of the distributed matrices
   const std::int64_t mine = static_cast<std::int64_t>(store->numOwned());

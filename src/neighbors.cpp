@@ -2,6 +2,7 @@
 
 #include "granular_isph/neighbor_keep.hpp"
 #include "granular_isph/simd_clones.hpp"
+#include "granular_isph/sorted_search.hpp"
 
 #include <algorithm>
 #include <array>
@@ -148,8 +149,16 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
     list->f.insert(list->f.end(), hit_f.begin(), hit_f.begin() + static_cast<std::ptrdiff_t>(hits));
     hits = 0;
   };
+  // The particles of a cell come one after the other, sorted by x, and search the same nine rows, so a
+  // row's cut moves only a few places from one particle to the next: it is found by stepping from the
+  // last particle's (the same positions as std::lower_bound / upper_bound, with one mispredicted branch
+  // instead of one per halving of the range).
+  std::int64_t hint_begin[9], hint_end[9];
+  std::int64_t hint_cell = -1;
   for (std::size_t i = 0; i < nowned; ++i) {
     const std::int64_t ci = cell[i];
+    const bool hinted = ci == hint_cell;
+    hint_cell = ci;
     const int cx = static_cast<int>(ci % n[0]), cy = static_cast<int>((ci / n[0]) % n[1]),
               cz = static_cast<int>(ci / (static_cast<std::int64_t>(n[0]) * n[1]));
     const double xi = x[3 * i], yi = x[3 * i + 1], zi = d == 3 ? x[3 * i + 2] : 0.0;
@@ -163,10 +172,19 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
         if (chord2 <= 0) continue;
         const double chord = std::sqrt(chord2);
         const double *row_x = xs[0].data();
-        const std::int64_t begin =
-            std::lower_bound(row_x + start[row + x0], row_x + start[row + x1 + 1], xi - chord) - row_x;
-        const std::int64_t end =
-            std::upper_bound(row_x + begin, row_x + start[row + x1 + 1], xi + chord) - row_x;
+        const std::int64_t first = start[row + x0], last = start[row + x1 + 1];
+        const int t = 3 * (z - cz + 1) + (y - cy + 1);
+        std::int64_t begin, end;
+        if (hinted) {
+          // (a row the last particle skipped keeps an older hint: any start in the range gives the cut)
+          begin = lowerBoundFrom(row_x, first, last, std::clamp(hint_begin[t], first, last), xi - chord);
+          end = upperBoundFrom(row_x, begin, last, std::clamp(hint_end[t], begin, last), xi + chord);
+        } else {
+          begin = std::lower_bound(row_x + first, row_x + last, xi - chord) - row_x;
+          end = std::upper_bound(row_x + begin, row_x + last, xi + chord) - row_x;
+        }
+        hint_begin[t] = begin;
+        hint_end[t] = end;
         const std::size_t m = static_cast<std::size_t>(end - begin);
         if (r2.size() < m) r2.resize(2 * m);
         if (hit_j.size() < hits + m + 8) {

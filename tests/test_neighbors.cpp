@@ -1,11 +1,14 @@
 // The pair list on the domain's cells and the row sort it makes cheap: with the owned particles
 // sorted by the domain's cells (as Domain::migrate leaves them) every particle's neighbours come out
 // in ascending index order and are the same pairs as on the plain local grid; RowBuffer::endRow
-// gives the same sorted, merged row whichever of its two sorts it takes.
+// gives the same sorted, merged row whichever of its two sorts it takes; the row cuts found by stepping
+// from a hint are std::lower_bound's and std::upper_bound's, and orderByCell's storage order is
+// std::sort's.
 #include "granular_isph/cell_grid.hpp"
 #include "granular_isph/linear_system.hpp"
 #include "granular_isph/neighbor_keep.hpp"
 #include "granular_isph/neighbors.hpp"
+#include "granular_isph/sorted_search.hpp"
 
 #include <gtest/gtest.h>
 
@@ -131,5 +134,62 @@ TEST(NeighborList, KeepLoopAvx512SameAsScalar) {
       EXPECT_EQ(j_s[k], j_v[k]) << "m = " << m << ", entry " << k;
       EXPECT_EQ(r_s[k], r_v[k]) << "m = " << m << ", entry " << k;
     }
+  }
+}
+
+// From every hint in the range, for values below, between, on (repeated ones too) and above the
+// entries, and on sub-ranges: the same place as the standard searches.
+TEST(SortedSearch, SteppingFromAnyHintGivesTheStandardBounds) {
+  const std::vector<double> a = {0.1, 0.2, 0.2, 0.2, 0.5, 0.7, 0.7, 1.0, 1.3, 2.0};
+  const std::vector<double> values = {-1.0, 0.1, 0.15, 0.2, 0.3, 0.7, 0.9, 1.3, 2.0, 5.0};
+  const auto n = static_cast<std::int64_t>(a.size());
+  int checked = 0;
+  for (std::int64_t lo = 0; lo <= n; ++lo)
+    for (std::int64_t hi = lo; hi <= n; ++hi)
+      for (std::int64_t h = lo; h <= hi; ++h)
+        for (double v : values) {
+          const std::int64_t lower = std::lower_bound(a.data() + lo, a.data() + hi, v) - a.data();
+          const std::int64_t upper = std::upper_bound(a.data() + lo, a.data() + hi, v) - a.data();
+          ASSERT_EQ(lowerBoundFrom(a.data(), lo, hi, h, v), lower) << lo << " " << hi << " " << h << " " << v;
+          ASSERT_EQ(upperBoundFrom(a.data(), lo, hi, h, v), upper) << lo << " " << hi << " " << h << " " << v;
+          ++checked;
+        }
+  EXPECT_EQ(checked, 2860);
+}
+
+// The storage order: orderByCell gives std::sort's (cell, x, id) order, for indices that arrive nearly
+// sorted (last step's order) and for shuffled ones, with repeated x in a cell (ties broken by id).
+TEST(SortedSearch, OrderByCellIsTheSortByCellThenXThenId) {
+  std::mt19937 rng(5);
+  const std::int64_t ncells = 37;
+  const std::size_t n = 2000;
+  std::vector<std::int64_t> cell(n), ids(n);
+  std::vector<double> x(3 * n, 0.0);
+  std::uniform_int_distribution<std::int64_t> pick_cell(0, ncells - 1);
+  std::uniform_int_distribution<int> pick_x(0, 40); // few values: many ties within a cell
+  for (std::size_t i = 0; i < n; ++i) {
+    cell[i] = pick_cell(rng);
+    x[3 * i] = 0.01 * pick_x(rng);
+    ids[i] = static_cast<std::int64_t>((i * 7919) % n);
+  }
+  auto reference = [&](std::vector<std::size_t> order) {
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      if (cell[a] != cell[b]) return cell[a] < cell[b];
+      if (x[3 * a] != x[3 * b]) return x[3 * a] < x[3 * b];
+      return ids[a] < ids[b];
+    });
+    return order;
+  };
+  std::vector<std::size_t> shuffled(n);
+  std::iota(shuffled.begin(), shuffled.end(), 0);
+  std::shuffle(shuffled.begin(), shuffled.end(), rng);
+  std::vector<std::size_t> nearly = reference(shuffled);
+  std::swap(nearly[10], nearly[11]); // a few particles moved since the last sort
+  std::swap(nearly[500], nearly[900]);
+  nearly.resize(n - 3); // and three left the rank
+  for (const std::vector<std::size_t> &order : {shuffled, nearly}) {
+    std::vector<std::size_t> got = order;
+    orderByCell(ncells, cell, x.data(), ids.data(), &got);
+    EXPECT_EQ(got, reference(order));
   }
 }
