@@ -117,8 +117,10 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
     const bool morris_row = consistent && !dirichlet && fluid_sum < unknown_abs;
     // pass 2: the row from the stored terms
     PetscScalar *values;
-    PetscInt *columns = rows->openEntries(terms.size(), &values);
-    std::size_t entries = 0;
+    // the diagonal's slot before the first larger column, as in assembleViscousRows
+    PetscInt *columns = rows->openEntries(terms.size() + 1, &values);
+    const auto own = static_cast<PetscInt>(row[i]);
+    std::size_t entries = 0, diagonal_at = terms.size() + 1;
     // the neighbour of term q, read only by the wall and surface pairs
     auto neighbourOf = [&](std::size_t q) { return neighbour[begin + static_cast<std::int64_t>(q)]; };
     for (std::size_t q = 0; q < terms.size(); ++q) {
@@ -139,14 +141,22 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
       diag += cij;
       if (dirichlet) continue;
       if (t.kind == Neighbour::Interior) {
+        if (diagonal_at > terms.size() && t.column > own) {
+          columns[entries] = own;
+          diagonal_at = entries++;
+        }
         columns[entries] = t.column;
         values[entries++] = -V * cij;
       } else
         surface_term += cij * pressure[neighbourOf(q)]; // known Dirichlet value
     }
-    rows->keepEntries(terms.size(), entries);
+    if (diagonal_at > terms.size()) {
+      columns[entries] = own;
+      diagonal_at = entries++;
+    }
     if (diag <= 0.0) diag = 1.0; // an isolated particle: p = 0
-    rows->add(static_cast<PetscInt>(row[i]), V * diag);
+    values[diagonal_at] = V * diag;
+    rows->keepEntries(terms.size() + 1, entries);
     rows->endRow();
     if (dirichlet) {
       (*rhs)[k] = V * diag * pressure[i];

@@ -103,8 +103,11 @@ void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std
     const std::int64_t begin = p.begin(i), end = p.end(i);
     const auto room = static_cast<std::size_t>(end - begin);
     PetscScalar *values;
-    PetscInt *columns = rows->openEntries(room, &values);
-    std::size_t entries = 0;
+    // the diagonal's slot comes before the first larger column, so that a row without ghost columns
+    // is written sorted (endRow then moves nothing); its value is known after the loop
+    PetscInt *columns = rows->openEntries(room + 1, &values);
+    const auto own = static_cast<PetscInt>(row[i]);
+    std::size_t entries = 0, diagonal_at = room + 1;
     for (auto e = begin; e < end; ++e) {
       const int j = neighbour[e];
       // as ctx.pair, ctx.laplacianWeight and ctx.pairNu
@@ -120,7 +123,12 @@ void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std
       const double a = nu_ij * (-2.0 * laplacian_scale * V * F[e] * r2 / (r2 + eta2));
       if (fluid) {
         diag += dt * a;
-        columns[entries] = static_cast<PetscInt>(row[j]);
+        const auto column = static_cast<PetscInt>(row[j]);
+        if (diagonal_at > room && column > own) {
+          columns[entries] = own;
+          diagonal_at = entries++;
+        }
+        columns[entries] = column;
         values[entries++] = -V * dt * a;
       } else if (no_slip) {
         const double *n = &normal[3 * j];
@@ -137,9 +145,13 @@ void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std
         }
       }
     }
-    rows->keepEntries(room, entries);
+    if (diagonal_at > room) {
+      columns[entries] = own;
+      diagonal_at = entries++;
+    }
     // the matrix is component 0's; the others differ from it on the diagonal only
-    rows->add(static_cast<PetscInt>(row[i]), V * (diag + implicit[0]));
+    values[diagonal_at] = V * (diag + implicit[0]);
+    rows->keepEntries(room + 1, entries);
     rows->endRow();
     const double *grad_p = &ctx.old_pressure_gradient[3 * k];
     for (int d = 0; d < dim; ++d) {
