@@ -29,6 +29,11 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
 
 void buildNeighborList(const ParticleStore &store, int position, const Kernel &kernel, const CellGrid *grid,
                        NeighborList *list) {
+  buildNeighborList(store, position, kernel, grid, list, [](std::size_t, std::size_t) {});
+}
+
+void buildNeighborList(const ParticleStore &store, int position, const Kernel &kernel, const CellGrid *grid,
+                       NeighborList *list, const std::function<void(std::size_t, std::size_t)> &rows_done) {
   const int d = kernel.dim();
   // Pairs at the support radius carry W = grad W = 0; cutting slightly inside it makes lattice pairs
   // at exactly the support (common at h/dx = 1.5) independent of the rounding of periodic shifts.
@@ -140,6 +145,7 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
   // about as large as their work. The same values in the same order.
   constexpr std::size_t kBatchPairs = 1024;
   std::size_t hits = 0; // pairs gathered, not yet appended
+  std::size_t done = 0; // owned particles whose rows rows_done has seen
   auto flush = [&] {
     hit_w.resize(std::max(hit_w.size(), hits));
     hit_f.resize(std::max(hit_f.size(), hits));
@@ -199,9 +205,14 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
                    : keepInsideScalar(m, &sorted[begin], q, support2, i, hits, hit_j.data(), hit_r2.data());
       }
     list->offsets[i + 1] = static_cast<std::int64_t>(list->j.size() + hits);
-    if (hits >= kBatchPairs) flush();
+    if (hits >= kBatchPairs) {
+      flush();
+      rows_done(done, i + 1);
+      done = i + 1;
+    }
   }
   flush();
+  rows_done(done, nowned);
 }
 
 } // namespace granular_isph

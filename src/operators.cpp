@@ -7,7 +7,12 @@ namespace granular_isph {
 
 void summationDensity(const NeighborList &pairs, const double *mass, double w0, std::size_t nowned,
                       double *density) {
-  for (std::size_t i = 0; i < nowned; ++i) {
+  summationDensity(pairs, mass, w0, 0, nowned, density);
+}
+
+void summationDensity(const NeighborList &pairs, const double *mass, double w0, std::size_t first,
+                      std::size_t end, double *density) {
+  for (std::size_t i = first; i < end; ++i) {
     double rho = mass[i] * w0;
     for (auto k = pairs.begin(i); k < pairs.end(i); ++k) rho += mass[pairs.j[k]] * pairs.w[k];
     density[i] = rho;

@@ -219,12 +219,17 @@ PetscErrorCode Simulation::prepare() {
   PetscCall(halo_.build(*domain_, &store_, fields_.position));
   PetscCall(PetscLogStagePop());
   PetscCall(PetscLogStagePush(stages.neighbours));
-  buildNeighborList(store_, fields_.position, kernel_, &domain_->grid(), &neighbors_);
+  // the summation density of each batch of rows as the search completes it (its pairs still in cache);
+  // its time is the Neighbours stage's
+  double *rho = store_.real(fields_.density);
+  const double *mass = store_.real(fields_.mass), w0 = kernel_.value(0.0);
+  buildNeighborList(store_, fields_.position, kernel_, &domain_->grid(), &neighbors_,
+                    [&](std::size_t first, std::size_t end) {
+                      summationDensity(neighbors_, mass, w0, first, end, rho);
+                      for (std::size_t i = first; i < end; ++i) rho[i] /= density_scale_;
+                    });
   PetscCall(PetscLogStagePop());
   PetscCall(PetscLogStagePush(stages.state));
-  double *rho = store_.real(fields_.density);
-  summationDensity(neighbors_, store_.real(fields_.mass), kernel_.value(0.0), store_.numOwned(), rho);
-  for (std::size_t i = 0; i < store_.numOwned(); ++i) rho[i] /= density_scale_;
   PetscCall(halo_.gatherReal(&store_, fields_.density));
   if (config_.motion == Motion::Isph) {
     surface_total_ = static_cast<std::int64_t>(

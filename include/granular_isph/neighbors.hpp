@@ -8,6 +8,7 @@
 #include "granular_isph/particles.hpp"
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 namespace granular_isph {
@@ -32,5 +33,10 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
 // out in ascending index order.
 void buildNeighborList(const ParticleStore &store, int position, const Kernel &kernel, const CellGrid *grid,
                        NeighborList *list);
+// The same, calling rows_done(first, end) as soon as the rows of owned particles [first, end) are
+// complete (every few particles, in order, all of them once): a sum over each particle's pairs made
+// there reads them while they are in cache.
+void buildNeighborList(const ParticleStore &store, int position, const Kernel &kernel, const CellGrid *grid,
+                       NeighborList *list, const std::function<void(std::size_t, std::size_t)> &rows_done);
 
 } // namespace granular_isph

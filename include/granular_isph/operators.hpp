@@ -53,6 +53,9 @@ bool correctionInverse(int dim, const double *m, double min_conditioning, double
 // rho_i by summation over the pair list plus the self term.
 void summationDensity(const NeighborList &pairs, const double *mass, double w0, std::size_t nowned,
                       double *density);
+// The same for the owned particles [first, end) only.
+void summationDensity(const NeighborList &pairs, const double *mass, double w0, std::size_t first,
+                      std::size_t end, double *density);
 
 // x_ij = x_i - x_j from 3 positions per particle.
 inline void pairVector(const double *x, std::size_t i, int j, double *xij) {
