@@ -159,7 +159,7 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
   // row's cut moves only a few places from one particle to the next: it is found by stepping from the
   // last particle's (the same positions as std::lower_bound / upper_bound, with one mispredicted branch
   // instead of one per halving of the range).
-  std::int64_t hint_begin[9], hint_end[9];
+  std::int64_t hint_begin[9] = {}, hint_end[9] = {};
   std::int64_t hint_cell = -1;
   for (std::size_t i = 0; i < nowned; ++i) {
     const std::int64_t ci = cell[i];
