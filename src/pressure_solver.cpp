@@ -116,11 +116,7 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
     // row keeps the Morris weights, which are positive.
     const bool morris_row = consistent && !dirichlet && fluid_sum < unknown_abs;
     // pass 2: the row from the stored terms
-    PetscScalar *values;
-    // the diagonal's slot before the first larger column, as in assembleViscousRows
-    PetscInt *columns = rows->openEntries(terms.size() + 1, &values);
-    const auto own = static_cast<PetscInt>(row[i]);
-    std::size_t entries = 0, diagonal_at = terms.size() + 1;
+    OrderedRow out(rows, terms.size(), static_cast<PetscInt>(row[i]));
     // the neighbour of term q, read only by the wall and surface pairs
     auto neighbourOf = [&](std::size_t q) { return neighbour[begin + static_cast<std::int64_t>(q)]; };
     for (std::size_t q = 0; q < terms.size(); ++q) {
@@ -140,24 +136,13 @@ void assemblePressureRows(const IsphContext &ctx, double dt, bool consistent, Ro
       }
       diag += cij;
       if (dirichlet) continue;
-      if (t.kind == Neighbour::Interior) {
-        if (diagonal_at > terms.size() && t.column > own) {
-          columns[entries] = own;
-          diagonal_at = entries++;
-        }
-        columns[entries] = t.column;
-        values[entries++] = -V * cij;
-      } else
+      if (t.kind == Neighbour::Interior)
+        out.add(t.column, -V * cij);
+      else
         surface_term += cij * pressure[neighbourOf(q)]; // known Dirichlet value
     }
-    if (diagonal_at > terms.size()) {
-      columns[entries] = own;
-      diagonal_at = entries++;
-    }
     if (diag <= 0.0) diag = 1.0; // an isolated particle: p = 0
-    values[diagonal_at] = V * diag;
-    rows->keepEntries(terms.size() + 1, entries);
-    rows->endRow();
+    out.close(V * diag);
     if (dirichlet) {
       (*rhs)[k] = V * diag * pressure[i];
       continue;
@@ -302,7 +287,7 @@ void pressureGradientWith(const IsphContext &ctx, std::size_t i, const double *f
   for (auto e = p.begin(i); e < p.end(i); ++e) {
     const auto j = static_cast<std::size_t>(p.j[e]);
     double xij[3];
-    for (int a = 0; a < 3; ++a) xij[a] = x[3 * i + a] - x[3 * j + a];
+    pairVector(x, i, p.j[e], xij);
     gradient.add(e, j, xij);
     each_pair(e, j, xij);
   }

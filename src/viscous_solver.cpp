@@ -102,12 +102,7 @@ void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std
     double implicit[3] = {0, 0, 0}; // the implicit diagonal D of the wall term per component
     const std::int64_t begin = p.begin(i), end = p.end(i);
     const auto room = static_cast<std::size_t>(end - begin);
-    PetscScalar *values;
-    // the diagonal's slot comes before the first larger column, so that a row without ghost columns
-    // is written sorted (endRow then moves nothing); its value is known after the loop
-    PetscInt *columns = rows->openEntries(room + 1, &values);
-    const auto own = static_cast<PetscInt>(row[i]);
-    std::size_t entries = 0, diagonal_at = room + 1;
+    OrderedRow out(rows, room, static_cast<PetscInt>(row[i]));
     for (auto e = begin; e < end; ++e) {
       const int j = neighbour[e];
       // as ctx.pair, ctx.laplacianWeight and ctx.pairNu
@@ -123,13 +118,7 @@ void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std
       const double a = nu_ij * (-2.0 * laplacian_scale * V * F[e] * r2 / (r2 + eta2));
       if (fluid) {
         diag += dt * a;
-        const auto column = static_cast<PetscInt>(row[j]);
-        if (diagonal_at > room && column > own) {
-          columns[entries] = own;
-          diagonal_at = entries++;
-        }
-        columns[entries] = column;
-        values[entries++] = -V * dt * a;
+        out.add(static_cast<PetscInt>(row[j]), -V * dt * a);
       } else if (no_slip) {
         const double *n = &normal[3 * j];
         const double w = dt * a * noSlipFactor(&x[3 * i], &x[3 * j], n, depth[j], c.wall_beta_max, c.dx);
@@ -145,14 +134,8 @@ void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std
         }
       }
     }
-    if (diagonal_at > room) {
-      columns[entries] = own;
-      diagonal_at = entries++;
-    }
     // the matrix is component 0's; the others differ from it on the diagonal only
-    values[diagonal_at] = V * (diag + implicit[0]);
-    rows->keepEntries(room + 1, entries);
-    rows->endRow();
+    out.close(V * (diag + implicit[0]));
     const double *grad_p = &ctx.old_pressure_gradient[3 * k];
     for (int d = 0; d < dim; ++d) {
       if (diagonal_shift) (*diagonal_shift)[dim * k + d] = V * (implicit[d] - implicit[0]);

@@ -94,6 +94,42 @@ private:
   std::vector<PetscScalar> values_;
 };
 
+// One row of a RowBuffer written in the order its columns come (the neighbour list's: ascending for
+// this rank's columns), with the diagonal, whose value a writer knows only after its pair loop, given
+// its slot before the first larger column: a row without ghost columns reaches endRow sorted, and
+// endRow moves nothing. Writes through openEntries' pointers (no push_back in the writer's loop).
+class OrderedRow {
+public:
+  // room: the most off-diagonal entries the row can have; diagonal_column: the row's own column
+  OrderedRow(RowBuffer *rows, std::size_t room, PetscInt diagonal_column)
+      : rows_(rows), room_(room + 1), own_(diagonal_column) {
+    columns_ = rows->openEntries(room_, &values_);
+  }
+  void add(PetscInt column, PetscScalar value) {
+    if (diagonal_at_ == room_ && column > own_) placeDiagonal();
+    columns_[entries_] = column;
+    values_[entries_++] = value;
+  }
+  // Sets the diagonal and closes the row (RowBuffer::endRow).
+  void close(PetscScalar diagonal) {
+    if (diagonal_at_ == room_) placeDiagonal();
+    values_[diagonal_at_] = diagonal;
+    rows_->keepEntries(room_, entries_);
+    rows_->endRow();
+  }
+
+private:
+  void placeDiagonal() {
+    columns_[entries_] = own_;
+    diagonal_at_ = entries_++;
+  }
+  RowBuffer *rows_;
+  std::size_t room_, entries_ = 0, diagonal_at_ = room_; // room_: not placed yet
+  PetscInt own_;
+  PetscInt *columns_ = nullptr;
+  PetscScalar *values_ = nullptr;
+};
+
 // Creates an AIJ matrix of numRows() local rows from the rows (closed by endRow: sorted, unique
 // columns). When the buffer's column range is this rank's row range, its arrays become the matrix's
 // without a copy (the buffer is left empty); otherwise they are split again.
