@@ -6,6 +6,8 @@ Case: input/hydrostatic_3d.opts (water at rest in a 3D tank, dx = 1 cm), scaled 
 overrides to a W x W x H block of fluid in a tank of 3 wall layers open at the top (Hw = H + 0.08):
     -wall_box_0 0,0,0,W,W,Hw -fluid_box_0 0,0,0,W,W,H -domain_hi W+0.03,W+0.03,Hw+0.02
 Optionally with -fluid_box_0_velocity 0.1,0,0 (the fluid sloshes: case "slosh"; at rest: case "rest").
+Case "dambreak": input/dam_break_3d.opts (a water column collapsing in a 3D box, the case the issue names)
+scaled by DAM_BREAK_SCALE.
 
 Every run uses -max_steps STEPS -output_interval 100 (only step 0 written) and
 -log_view :log.csv:ascii_csv; the script reads, per rank, the time of every log stage and of the PETSc
@@ -65,6 +67,11 @@ WARMUP_STEPS = 3
 BLOCK_EVENTS = ["BlockJacobiCG", "BlockSsorCG", "BlockMatMult"]
 # fluid block W x W x H [m]; the tank is 3 wall layers around it, 8 cm higher than the fluid
 SIZES = {"50k": (0.40, 0.20), "200k": (0.68, 0.34), "400k": (0.86, 0.43)}
+# case "dambreak" (issue 3's "3D dam-break boxes"): input/dam_break_3d.opts (a column a x a x 2a,
+# a = 0.2 m, against the end of a tank 4a x a x 2.5a, water, dx 1 cm) with its lengths multiplied by
+# this factor; particles in all (fluid + 3 wall layers on five faces) 54k, 203k, 398k, of them fluid
+# 16k, 86k, 195k: the tank is mostly empty before the collapse, as a dam break's is
+DAM_BREAK_SCALE = {"50k": 1.0, "200k": 1.75, "400k": 2.3}
 
 AMG_SETS = [
     ("default", []),
@@ -104,6 +111,8 @@ PPE_MATMULT_OPTS = ["-visc_ksp_type", "richardson", "-visc_ksp_max_it", "1", "-v
 
 
 def case_options(size, case, steps):
+    if case == "dambreak":
+        return dam_break_options(size, steps)
     w, h = SIZES[size]
     hw = h + 0.08
     f = lambda *v: ",".join(f"{x:.6g}" for x in v)
@@ -114,6 +123,16 @@ def case_options(size, case, steps):
     if case == "slosh":
         o += ["-fluid_box_0_velocity", "0.1,0,0"]
     return o
+
+
+def dam_break_options(size, steps):
+    """input/dam_break_3d.opts with every length but dx multiplied by DAM_BREAK_SCALE[size]."""
+    k = DAM_BREAK_SCALE[size]
+    f = lambda *v: ",".join(f"{x:.6g}" for x in v)
+    return ["-options_file", "input/dam_break_3d.opts",
+            "-wall_box_0", f(0, 0, 0, 0.8 * k, 0.2 * k, 0.5 * k), "-fluid_box_0", f(0, 0, 0, 0.2 * k, 0.2 * k, 0.4 * k),
+            "-domain_hi", f(0.8 * k + 0.04, 0.2 * k + 0.04, 0.5 * k + 0.1),
+            "-max_steps", str(steps), "-output_interval", "100", "-log_interval", "100000"]
 
 
 def parse_log(path):

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Front position of a 2D dam break against Koshizuka & Oka (1996) and Martin & Moyce (1952).
+"""Front position of a dam break (2D, or 3D with the column across the tank) against Koshizuka & Oka (1996) and Martin & Moyce (1952).
 
   /usr/bin/python3 tools/dam_break_front.py OUTPUT_DIR [--width A]
 
@@ -46,7 +46,9 @@ def front_history(output_dir):
         text = text.decode() if isinstance(text, bytes) else text
         opts = dict(line.partition(" ")[::2] for line in text.splitlines())
         box = [float(v) for v in opts["-fluid_box_0"].split(",")]
-        a, g, rho0 = box[2] - box[0], abs(float(opts["-gravity"].split(",")[1])), float(opts["-rho"])
+        # 2D: x0,y0,x1,y1; 3D: x0,y0,z0,x1,y1,z1 (gravity along the last axis in either)
+        a = box[len(box) // 2] - box[0]
+        g, rho0 = abs(float(opts["-gravity"].split(",")[-1])), float(opts["-rho"])
         dx = float(opts["-dx"])
         support = float(opts.get("-h_over_dx", "1.5")) * dx * float(opts.get("-kernel_support", "2"))
         times, fronts, counts, bulk, interior = [], [], [], [], []
