@@ -27,6 +27,7 @@ const StepEvents &stepEvents() {
     PetscClassIdRegister("granular_isph step", &id);
     PetscLogEventRegister("StepContext", id, &v.context);
     PetscLogEventRegister("ViscRows", id, &v.visc_rows);
+    PetscLogEventRegister("ViscJacobi", id, &v.visc_jacobi);
     PetscLogEventRegister("PpeRows", id, &v.ppe_rows);
     PetscLogEventRegister("CorrectVelocity", id, &v.correct);
     PetscLogEventRegister("WallContact", id, &v.contact);

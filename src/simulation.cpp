@@ -52,7 +52,8 @@ Simulation::Simulation(MPI_Comm comm, Config config)
   // without it restarts from the guess v^n
   if (config_.motion == Motion::Isph && config_.viscosity_scheme == ViscosityScheme::Implicit &&
       config_.visc_guess == ViscGuess::LastIncrement)
-    visc_rate_ = store_.addReal("viscous_rate", 3, kMigrate | kRestartOptional);
+    // kHalo: the matrix-free viscous solve starts its ghosts from the same guess as their owners
+    visc_rate_ = store_.addReal("viscous_rate", 3, kMigrate | kHalo | kRestartOptional);
   if (config_.output_wall_force) {
     // the output field is the mean force since the previous output (the impulse over the interval
     // divided by its length), so a momentum balance between outputs is exact in time; migrated and
@@ -77,6 +78,8 @@ PetscErrorCode Simulation::setFromOptions() {
     ppe_.linearSolver().setPcMatrix(config_.ppe_pc_matrix, config_.ppe_pc_matrix_threshold);
     visc_.setReuse(config_.visc_pc_reuse, config_.visc_pc_reuse_growth);
     visc_.setBlockSsor(config_.visc_block_ssor, config_.visc_block_ssor_omega);
+    visc_.setMatrixFree(config_.visc_matrix_free_margin,
+                        [this] { return halo_.gatherReal(&store_, fields_.velocity_star); });
     ppe_.linearSolver().setReuse(config_.ppe_pc_reuse, config_.ppe_pc_reuse_growth);
   }
   PetscFunctionReturn(0);

@@ -4,9 +4,11 @@
 #include "granular_isph/errors.hpp"
 #include "granular_isph/logging.hpp"
 #include "granular_isph/viscous_stress.hpp"
+#include "viscous_rows.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 namespace granular_isph {
 
@@ -26,6 +28,10 @@ PetscErrorCode ViscousSolver::setUp(MPI_Comm comm, bool coupled, PcMatrix pc_mat
   comm_ = comm;
   PetscCall(solver_.setUp(comm, "visc_", KSPCG, rtol));
   solver_.setPcMatrix(pc_matrix, pc_threshold);
+  PetscBool ksp_type = PETSC_FALSE, pc_type = PETSC_FALSE;
+  PetscCall(PetscOptionsHasName(nullptr, "visc_", "-ksp_type", &ksp_type));
+  PetscCall(PetscOptionsHasName(nullptr, "visc_", "-pc_type", &pc_type));
+  user_solver_ = ksp_type || pc_type ? PETSC_TRUE : PETSC_FALSE;
   solver_.setJacobiMargin(jacobi_margin);
   for (LinearSolver &s : component_solver_) {
     // the margin rule is solver_'s: its Jacobi operators are solved in one block for all components
@@ -65,6 +71,85 @@ double initialGuess(const IsphContext &ctx, const double *vs, double dt, bool sa
 }
 } // namespace
 
+PetscErrorCode ViscousSolver::predictMatrixFree(const IsphContext &ctx, double dt, ViscousReport *report,
+                                                bool *solved) {
+  PetscFunctionBeginUser;
+  *solved = false;
+  PetscCall(PetscLogEventBegin(stepEvents().visc_jacobi, 0, 0, 0, 0));
+  const int dim = ctx.config->dim;
+  double *vs = ctx.store->real(ctx.f->velocity_star);
+  const double *v = ctx.store->real(ctx.f->velocity);
+  const std::size_t n = ctx.fluid.size();
+  sweep_out_.resize(3 * n);
+  // |b - A x|^2 and |b|^2 per component, then |x_ref|^2 (x_ref = v^n plus the speed gravity gives in one
+  // step: the solve's floor is the matrix path's, rtol V |x_ref|, LinearSolver::solve) and the margin
+  double sums[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+  // the first sweep starts from the matrix path's guess (initialGuess), v^n + dt times the particle's
+  // last viscous rate, on the ghosts too (the halo copies both)
+  const double *x0 = v;
+  if (ctx.viscous_rate) {
+    guess_.resize(3 * ctx.store->numLocal());
+    for (std::size_t q = 0; q < guess_.size(); ++q) guess_[q] = v[q] + dt * ctx.viscous_rate[q];
+    x0 = guess_.data();
+  }
+  buildViscousJacobiSystem(ctx, dt, x0, &jacobi_, sweep_out_.data(), sums, sums + 3);
+  const double vref = ctx.config->gravityMagnitude() * dt;
+  for (std::size_t i : ctx.fluid)
+    for (int d = 0; d < dim; ++d) sums[6 + d] += (x0[3 * i + d] + vref) * (x0[3 * i + d] + vref);
+  sums[9] = -jacobi_.min_margin; // the largest of -margin is the smallest margin
+  PetscReal rtol;
+  PetscCall(KSPGetTolerances(solver_.ksp(), &rtol, nullptr, nullptr, nullptr));
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, sums, 9, MPI_DOUBLE, MPI_SUM, comm_));
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, sums + 9, 1, MPI_DOUBLE, MPI_MAX, comm_));
+  const double margin = -sums[9];
+  PetscReal floor[3] = {0, 0, 0};
+  for (int d = 0; d < dim; ++d)
+    PetscCall(solver_.residualFloor(std::sqrt(sums[6 + d]), ctx.volume, &floor[d]));
+  // Two digits a sweep at the rule's default (0.99) meet rtol 1e-8 in 4-5 sweeps; a margin that fell
+  // since the last step can take more, and past this count the matrix path is the better solver.
+  const int max_sweeps = 50;
+  bool converged = false;
+  int sweep = 1;
+  for (; margin >= matrix_free_margin_; ++sweep) {
+    PetscCheck(
+        std::isfinite(sums[0] + sums[1] + sums[2]), comm_, kSolveFailed,
+        "step %lld: the visc solve failed: a non-finite residual in matrix-free Jacobi sweep %d; the last "
+        "good output is intact. Try a smaller -dt, or -visc_matrix_free_margin 0 (the matrix path)",
+        ctx.step, sweep);
+    for (std::size_t k = 0; k < n; ++k)
+      for (int d = 0; d < dim; ++d) vs[3 * ctx.fluid[k] + d] = sweep_out_[3 * k + d];
+    // the residual is that of the iterate the sweep started from; the one it returns is closer still
+    converged = true;
+    for (int d = 0; d < dim; ++d)
+      converged = converged && std::sqrt(sums[d]) <= std::max(rtol * std::sqrt(sums[3 + d]), floor[d]);
+    if (converged || sweep == max_sweeps) break;
+    PetscCall(refresh_ghosts_());
+    for (int q = 0; q < 6; ++q) sums[q] = 0.0;
+    viscousJacobiSweep(ctx, jacobi_, vs, sweep_out_.data(), sums, sums + 3);
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, sums, 6, MPI_DOUBLE, MPI_SUM, comm_));
+  }
+  PetscCall(PetscLogEventEnd(stepEvents().visc_jacobi, 0, 0, 0, 0));
+  if (!converged) {
+    // back to v^n (the matrix path lags its wall terms on velocity_star) and to the matrix until its
+    // margin meets the rule again
+    for (std::size_t i : ctx.fluid)
+      for (int d = 0; d < 3; ++d) vs[3 * i + d] = v[3 * i + d];
+    matrix_free_ = false;
+    PetscCall(
+        PetscInfo_Private(PETSC_FUNCTION_NAME, nullptr,
+                          "visc: matrix-free Jacobi not taken at step %lld (margin %g, rule %g, %d sweeps)\n",
+                          ctx.step, margin, matrix_free_margin_, sweep));
+    PetscFunctionReturn(0);
+  }
+  *solved = true;
+  report->matrix_free = true;
+  report->iterations = static_cast<PetscInt>(dim * sweep);
+  report->residual = std::sqrt(std::max({sums[0], sums[1], sums[2]}));
+  // the matrix path's preconditioners belong to an older operator now
+  discardPreconditioners();
+  PetscFunctionReturn(0);
+}
+
 void ViscousSolver::wallForces(const IsphContext &ctx, double *force) const {
   viscousWallForces(ctx, force);
   if (!grad_nu_.empty()) transposeStressWallForces(ctx, grad_nu_, force);
@@ -72,79 +157,33 @@ void ViscousSolver::wallForces(const IsphContext &ctx, double *force) const {
 
 void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std::vector<double> *rhs,
                          std::vector<double> *diagonal_shift) {
-  const Config &c = *ctx.config;
-  const NeighborList &p = *ctx.pairs;
-  const ParticleStore &s = *ctx.store;
-  const double *x = s.real(ctx.f->position), *v = s.real(ctx.f->velocity);
-  const double *lagged = s.real(ctx.f->velocity_star);
-  const double *normal = s.real(ctx.f->wall_normal), *depth = s.real(ctx.f->wall_depth);
-  const std::int64_t *row = s.integer(ctx.f->fluid_row);
-  const bool no_slip = c.wall_slip == WallSlip::NoSlip;
-  const int dim = c.dim;
-  const double V = ctx.volume;
+  const std::int64_t *row = ctx.store->integer(ctx.f->fluid_row);
+  const int dim = ctx.config->dim;
   rows->clear();
-  rows->reserve(ctx.fluid.size(), p.j.size());
+  rows->reserve(ctx.fluid.size(), ctx.pairs->j.size());
   const PetscInt first = ctx.fluid.empty() ? 0 : static_cast<PetscInt>(row[ctx.fluid[0]]);
   rows->setColumnRange(first, first + static_cast<PetscInt>(ctx.fluid.size()));
   rhs->assign(3 * ctx.fluid.size(), 0.0);
   if (diagonal_shift) diagonal_shift->assign(dim * ctx.fluid.size(), 0.0);
-  // the hot loop's arrays in locals: the row buffer's stores would make the compiler reload them
-  // through ctx for every pair
-  const std::int64_t *kind = s.integer(ctx.f->kind);
-  const int *neighbour = p.j.data();
-  const double *F = p.f.data();
-  const double laplacian_scale = ctx.laplacian_scale, eta2 = ctx.eta2;
-  for (std::size_t k = 0; k < ctx.fluid.size(); ++k) {
-    const std::size_t i = ctx.fluid[k];
-    // wall sums of the tangential term dt a beta (I - n n)(v_i - v_w): its diagonal part per component,
-    // and the cross-component part, which goes to the right-hand side with the lagged velocity
-    double diag = 1.0, wall[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}}, wall_rhs[3] = {0, 0, 0};
-    double implicit[3] = {0, 0, 0}; // the implicit diagonal D of the wall term per component
-    const std::int64_t begin = p.begin(i), end = p.end(i);
-    const auto room = static_cast<std::size_t>(end - begin);
-    OrderedRow out(rows, room, static_cast<PetscInt>(row[i]));
-    for (auto e = begin; e < end; ++e) {
-      const int j = neighbour[e];
-      // as ctx.pair, ctx.laplacianWeight and ctx.pairNu
-      double xij[3], r2 = 0.0;
-      for (int a = 0; a < 3; ++a) {
-        xij[a] = x[3 * i + a] - x[3 * static_cast<std::size_t>(j) + a];
-        r2 += xij[a] * xij[a];
-      }
-      const bool fluid = kind[j] == kFluid;
-      const double nu_ij = !ctx.viscosity ? c.nu
-                           : fluid ? pairViscosity(c.rheo.viscosity_mean, ctx.viscosity[i], ctx.viscosity[j])
-                                   : ctx.viscosity[i];
-      const double a = nu_ij * (-2.0 * laplacian_scale * V * F[e] * r2 / (r2 + eta2));
-      if (fluid) {
-        diag += dt * a;
-        out.add(static_cast<PetscInt>(row[j]), -V * dt * a);
-      } else if (no_slip) {
-        const double *n = &normal[3 * j];
-        const double w = dt * a * noSlipFactor(&x[3 * i], &x[3 * j], n, depth[j], c.wall_beta_max, c.dx);
-        double vt[3];
-        tangentialPart(n, &v[3 * j], vt);
-        const double n1 = std::fabs(n[0]) + std::fabs(n[1]) + std::fabs(n[2]);
-        for (int b = 0; b < 3; ++b) {
-          wall_rhs[b] += w * vt[b];
-          for (int d = 0; d < 3; ++d) wall[b][d] += w * ((b == d ? 1.0 : 0.0) - n[b] * n[d]);
-          // D_b = W_bb + sum_{d != b} |W_bd|: D - W is diagonally dominant, hence >= 0, so lagging it
-          // keeps every mode's amplification in (0, 1] (exact, W = D, for walls along the axes)
-          implicit[b] += w * (1.0 - n[b] * n[b] + std::fabs(n[b]) * (n1 - std::fabs(n[b])));
-        }
+  struct MatrixRows {
+    RowBuffer *rows;
+    const std::int64_t *row;
+    std::vector<double> *rhs, *shift;
+    int dim;
+    std::optional<OrderedRow> out;
+    void beginRow(std::size_t, std::size_t i, std::size_t room) {
+      out.emplace(rows, room, static_cast<PetscInt>(row[i]));
+    }
+    void entry(std::int64_t, int j, double value) { out->add(static_cast<PetscInt>(row[j]), value); }
+    void endRow(std::size_t k, std::size_t, double diagonal, const double *s, const double *b) {
+      out->close(diagonal);
+      for (int d = 0; d < dim; ++d) {
+        if (shift) (*shift)[dim * k + d] = s[d];
+        (*rhs)[3 * k + d] = b[d];
       }
     }
-    // the matrix is component 0's; the others differ from it on the diagonal only
-    out.close(V * (diag + implicit[0]));
-    const double *grad_p = &ctx.old_pressure_gradient[3 * k];
-    for (int d = 0; d < dim; ++d) {
-      if (diagonal_shift) (*diagonal_shift)[dim * k + d] = V * (implicit[d] - implicit[0]);
-      // the rest, (D - W) v, with the lagged velocity
-      double cross = implicit[d] * lagged[3 * i + d];
-      for (int b = 0; b < dim; ++b) cross -= wall[d][b] * lagged[3 * i + b];
-      (*rhs)[3 * k + d] = V * (v[3 * i + d] + dt * (c.gravity[d] - grad_p[d] / c.rho) + wall_rhs[d] + cross);
-    }
-  }
+  } sink{rows, row, rhs, diagonal_shift, dim, std::nullopt};
+  forEachViscousRow(ctx, dt, sink);
 }
 
 void viscousWallForces(const IsphContext &ctx, double *force) {
@@ -235,11 +274,25 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
     PetscFunctionReturn(0);
   }
   grad_nu_.clear();
+  // a constant viscosity's system, solved as it comes (no Picard iterate to judge): matrix-free when
+  // the last margin allowed it
+  const bool matrix_free_eligible = matrix_free_margin_ > 0 && !user_solver_ && refresh_ghosts_ &&
+                                    !ctx.viscosity && !same_pattern && skip_below < 0;
+  if (matrix_free_eligible && matrix_free_) {
+    bool solved = false;
+    PetscCall(predictMatrixFree(ctx, dt, report, &solved));
+    if (solved) PetscFunctionReturn(0);
+  }
   std::vector<double> rhs, shift;
   PetscCall(PetscLogEventBegin(stepEvents().visc_rows, 0, 0, 0, 0));
   assembleViscousRows(ctx, dt, &rows_, &rhs, &shift);
   PetscCall(PetscLogEventEnd(stepEvents().visc_rows, 0, 0, 0, 0));
   const RowStats stats = rows_.stats(); // the dominance margin, without reading the matrix again
+  if (matrix_free_eligible) {
+    PetscReal margin;
+    PetscCallMPI(MPI_Allreduce(&stats.min_margin, &margin, 1, MPIU_REAL, MPI_MIN, comm_));
+    matrix_free_ = margin >= matrix_free_margin_;
+  }
   if (same_pattern && A_) {
     // a Picard iteration: the pairs are those of the last call, only the values change
     PetscCall(updateMatrixValues(rows_, A_));

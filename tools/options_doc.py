@@ -78,7 +78,8 @@ PREAMBLE = """\
   Their defaults are ours where PETSc's would not do: `-visc_ksp_type cg` (the viscous system is
   symmetric; GMRES for the full-stress system), `-ppe_ksp_type cg` or `gmres` (the consistent Laplacian
   is not symmetric near a free surface), BoomerAMG for both (the viscous components together by a block
-  SSOR-CG where its matrix is diagonally dominant, `-visc_jacobi_margin`), and `-ppe_ksp_rtol 1e-8`,
+  SSOR-CG where its matrix is diagonally dominant, `-visc_jacobi_margin`, and by Jacobi sweeps without a
+  matrix where it is nearly the identity, as water's is, `-visc_matrix_free_margin`), and `-ppe_ksp_rtol 1e-8`,
   `-visc_ksp_rtol 1e-6` in a Newtonian scene and `1e-8` with any other rheology (docs/theory.md 9.1),
   each also accepting a residual below rtol times the size of the solution (docs/theory.md 9.8).
   `-options_left` is read by PETSc only when the program ends, so the check reports it as unused;

@@ -17,7 +17,7 @@ const LogStages &logStages();
 // PETSc events of the passes over the pair list inside the Motion stage, so that -log_view splits the
 // step's own assembly (docs/performance.md).
 struct StepEvents {
-  PetscLogEvent context, visc_rows, ppe_rows, correct, contact, wall_pressure, shifting;
+  PetscLogEvent context, visc_rows, visc_jacobi, ppe_rows, correct, contact, wall_pressure, shifting;
   // the whole of a part, for what its inner events leave out
   PetscLogEvent visc_predict, visc_components, pressure_solve, wall_forces;
 };

@@ -19,6 +19,9 @@
 // to measure what implicit buys, and stops when it detects its own instability.
 #include "granular_isph/isph_context.hpp"
 #include "granular_isph/linear_system.hpp"
+#include "granular_isph/viscous_jacobi.hpp"
+
+#include <functional>
 
 namespace granular_isph {
 
@@ -32,6 +35,7 @@ struct ViscousReport {
   // within the floor the linear solves accept (rtol V |v_ref|, LinearSolver::residualFloor), which no
   // Picard iterate can get below
   bool guess_accepted = false;
+  bool matrix_free = false; // solved by the matrix-free Jacobi sweeps (iterations: sweeps x dim)
 };
 
 class ViscousSolver {
@@ -58,6 +62,13 @@ public:
   }
   // Preconditioner reuse (LinearSolver::setReuse) for every component's solver.
   void setReuse(PetscInt max_operators, double growth);
+  // The matrix-free Jacobi solve (viscous_jacobi.hpp) of a constant-viscosity scene whose last viscous
+  // matrix had a dominance margin >= `margin` (0: never); refresh_ghosts gathers velocity_star to the
+  // ghosts, between the sweeps. A given -visc_ksp_type or -visc_pc_type keeps the matrix.
+  void setMatrixFree(double margin, std::function<PetscErrorCode()> refresh_ghosts) {
+    matrix_free_margin_ = margin;
+    refresh_ghosts_ = std::move(refresh_ghosts);
+  }
   // The block solve's preconditioner (LinearSolver::setBlockSsor).
   void setBlockSsor(bool ssor, double omega) { solver_.setBlockSsor(ssor, omega); }
   // Adds to `force` the viscous force on each wall particle in the last predict (viscousWallForces,
@@ -67,6 +78,9 @@ public:
 
 private:
   PetscErrorCode predictExplicit(const IsphContext &ctx, double dt);
+  // solved: false when the margin was below the rule or the sweeps did not converge; velocity_star is
+  // then as it was and the matrix path solves the step
+  PetscErrorCode predictMatrixFree(const IsphContext &ctx, double dt, ViscousReport *report, bool *solved);
   PetscErrorCode predictCoupled(const IsphContext &ctx, double dt, PetscInt nlocal, bool same_pattern,
                                 double skip_below, ViscousReport *report);
   MPI_Comm comm_ = MPI_COMM_NULL;
@@ -82,6 +96,12 @@ private:
   Mat coupled_ = nullptr;
   bool coupled_ready_ = false;
   std::vector<double> grad_nu_; // of the last coupled or explicit predict, for the wall forces
+  double matrix_free_margin_ = 0.0;
+  bool matrix_free_ = false;            // the last margin measured met the rule
+  PetscBool user_solver_ = PETSC_FALSE; // -visc_ksp_type or -visc_pc_type given
+  std::function<PetscErrorCode()> refresh_ghosts_;
+  ViscousJacobiSystem jacobi_;
+  std::vector<double> sweep_out_, guess_;
 };
 
 // Adds to `force` (3 per local particle, ghosts included) the viscous force the fluid exerts on each

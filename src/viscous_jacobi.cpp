@@ -1,0 +1,84 @@
+#include "granular_isph/viscous_jacobi.hpp"
+
+#include "viscous_rows.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace granular_isph {
+
+namespace {
+// the last part of a row's sweep: out = s / a_ii, r = s - a_ii x_i with s = b_i + sum_j (-a_ij) x_j
+void finishRow(const ViscousJacobiSystem &system, std::size_t k, int dim, const double *s, const double *x_i,
+               double *out, double residual2[3], double rhs2[3]) {
+  for (int d = 0; d < dim; ++d) {
+    const double a_ii = system.diagonal[3 * k + d], r = s[d] - a_ii * x_i[d];
+    out[3 * k + d] = s[d] / a_ii;
+    residual2[d] += r * r;
+    rhs2[d] += system.rhs[3 * k + d] * system.rhs[3 * k + d];
+  }
+}
+} // namespace
+
+void buildViscousJacobiSystem(const IsphContext &ctx, double dt, const double *x0,
+                              ViscousJacobiSystem *system, double *out, double residual2[3], double rhs2[3]) {
+  const int dim = ctx.config->dim;
+  // only the fluid rows' pairs are read, and beginRow clears them: no pass over the whole list
+  system->coefficient.resize(ctx.pairs->j.size());
+  system->diagonal.assign(3 * ctx.fluid.size(), 1.0);
+  system->rhs.assign(3 * ctx.fluid.size(), 0.0);
+  system->min_margin = 1.0;
+  struct JacobiRows {
+    ViscousJacobiSystem *sys;
+    const NeighborList *pairs;
+    const double *x;
+    double *out, *residual2, *rhs2;
+    int dim;
+    double off = 0.0, s[3] = {0, 0, 0}; // sum_j |a_ij| and sum_j (-a_ij) x_j of the open row
+    void beginRow(std::size_t, std::size_t i, std::size_t) {
+      off = s[0] = s[1] = s[2] = 0.0;
+      std::fill(sys->coefficient.begin() + pairs->begin(i), sys->coefficient.begin() + pairs->end(i), 0.0);
+    }
+    void entry(std::int64_t e, int j, double value) {
+      sys->coefficient[static_cast<std::size_t>(e)] = -value;
+      off -= value;
+      const double *xj = &x[3 * static_cast<std::size_t>(j)];
+      s[0] -= value * xj[0];
+      s[1] -= value * xj[1];
+      s[2] -= value * xj[2];
+    }
+    void endRow(std::size_t k, std::size_t i, double diagonal, const double *shift, const double *b) {
+      for (int d = 0; d < dim; ++d) {
+        const double a_ii = diagonal + shift[d];
+        sys->diagonal[3 * k + d] = a_ii;
+        sys->rhs[3 * k + d] = b[d];
+        sys->min_margin = std::min(sys->min_margin, a_ii > 0 ? (a_ii - off) / a_ii : -1.0);
+        s[d] += b[d];
+      }
+      finishRow(*sys, k, dim, s, &x[3 * i], out, residual2, rhs2);
+    }
+  } sink{system, ctx.pairs, x0, out, residual2, rhs2, dim};
+  forEachViscousRow(ctx, dt, sink);
+}
+
+void viscousJacobiSweep(const IsphContext &ctx, const ViscousJacobiSystem &system, const double *x,
+                        double *out, double residual2[3], double rhs2[3]) {
+  const NeighborList &p = *ctx.pairs;
+  const int *neighbour = p.j.data();
+  const double *c = system.coefficient.data();
+  const int dim = ctx.config->dim;
+  for (std::size_t k = 0; k < ctx.fluid.size(); ++k) {
+    const std::size_t i = ctx.fluid[k];
+    // b_i + sum_j (-a_ij) x_j over all pairs: the coefficient is 0 for the ones that are not unknowns
+    double s[3] = {system.rhs[3 * k], system.rhs[3 * k + 1], system.rhs[3 * k + 2]};
+    for (auto e = p.begin(i); e < p.end(i); ++e) {
+      const double *xj = &x[3 * static_cast<std::size_t>(neighbour[e])];
+      s[0] += c[e] * xj[0];
+      s[1] += c[e] * xj[1];
+      s[2] += c[e] * xj[2];
+    }
+    finishRow(system, k, dim, s, &x[3 * i], out, residual2, rhs2);
+  }
+}
+
+} // namespace granular_isph
