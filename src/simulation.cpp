@@ -226,11 +226,31 @@ PetscErrorCode Simulation::prepare() {
   // its time is the Neighbours stage's
   double *rho = store_.real(fields_.density);
   const double *mass = store_.real(fields_.mass), w0 = kernel_.value(0.0);
-  buildNeighborList(store_, fields_.position, kernel_, &domain_->grid(), &neighbors_,
-                    [&](std::size_t first, std::size_t end) {
-                      summationDensity(neighbors_, mass, w0, first, end, rho);
-                      for (std::size_t i = first; i < end; ++i) rho[i] /= density_scale_;
-                    });
+  // After the first search (which the overlap check and the first output read whole), a wall particle
+  // with no fluid or structure particle in its cells gets no pairs: its pairs would serve only its own
+  // density, an output, which then keeps its last value (the walls do not move). In a dam break most
+  // of the tank is such walls (docs/performance.md session 27).
+  const char *anchor = nullptr;
+  if (config_.motion == Motion::Isph && searched_) {
+    const std::int64_t *kind = store_.integer(fields_.kind);
+    search_anchor_.resize(store_.numLocal());
+    for (std::size_t i = 0; i < store_.numLocal(); ++i) search_anchor_[i] = kind[i] != kWall;
+    anchor = search_anchor_.data();
+  }
+  buildNeighborList(
+      store_, fields_.position, kernel_, &domain_->grid(), &neighbors_,
+      [&](std::size_t first, std::size_t end) {
+        // runs of searched rows (a row without pairs is a skipped wall: it keeps its density)
+        for (std::size_t a = first; a < end;) {
+          std::size_t b = a;
+          while (b < end && (!anchor || anchor[b] || neighbors_.count(b) > 0)) ++b;
+          summationDensity(neighbors_, mass, w0, a, b, rho);
+          for (std::size_t i = a; i < b; ++i) rho[i] /= density_scale_;
+          for (a = b; a < end && anchor && !anchor[a] && neighbors_.count(a) == 0;) ++a;
+        }
+      },
+      anchor);
+  searched_ = true;
   PetscCall(PetscLogStagePop());
   PetscCall(PetscLogStagePush(stages.state));
   PetscCall(halo_.gatherReal(&store_, fields_.density));

@@ -62,6 +62,66 @@ TEST(NeighborList, OnDomainCellsAscendingAndSamePairsAsThePlainGrid) {
   EXPECT_EQ(unsorted_rows, 0u);
 }
 
+// With anchors (buildNeighborList's last argument): the anchors and every particle with an anchor in
+// its own or a neighbouring cell keep the whole search's pairs, in the same order with the same values;
+// the others get none, and the whole search gave them no anchor neighbour either. Here the anchors are
+// a block in one corner of a lattice (a dam-break column in its tank).
+TEST(NeighborList, AnchorsKeepTheirNeighboursPairsAndFarParticlesHaveNone) {
+  const int dim = 3, n = 12;
+  const double dx = 0.01;
+  const Kernel kernel(KernelType::WendlandC2, dim, 1.5 * dx, 2.0);
+  const CellGrid grid(dim, {0, 0, 0}, {n * dx, n * dx, n * dx}, {false, false, false}, kernel.support());
+  std::vector<std::array<double, 3>> points;
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) points.push_back({(x + 0.5) * dx, (y + 0.5) * dx, (z + 0.5) * dx});
+  std::vector<std::size_t> order(points.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    const std::int64_t ca = grid.cellOf(points[a].data()), cb = grid.cellOf(points[b].data());
+    return ca != cb ? ca < cb : points[a][0] < points[b][0];
+  });
+  ParticleStore store;
+  const CoreFields f = registerCoreFields(&store);
+  store.resize(points.size(), 0);
+  double *pos = store.real(f.position);
+  std::vector<char> anchor(points.size());
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    for (int a = 0; a < 3; ++a) pos[3 * k + a] = points[order[k]][a];
+    anchor[k] = pos[3 * k] < 3 * dx && pos[3 * k + 1] < 3 * dx && pos[3 * k + 2] < 6 * dx;
+  }
+  NeighborList whole, anchored;
+  auto none = [](std::size_t, std::size_t) {};
+  buildNeighborList(store, f.position, kernel, &grid, &whole, none);
+  buildNeighborList(store, f.position, kernel, &grid, &anchored, none, anchor.data());
+  std::size_t kept = 0, skipped = 0;
+  for (std::size_t i = 0; i < store.numOwned(); ++i) {
+    const auto c = grid.coordsOf(&pos[3 * i]);
+    bool near = false;
+    for (std::size_t j = 0; j < store.numOwned(); ++j) {
+      const auto cj = grid.coordsOf(&pos[3 * j]);
+      near = near || (anchor[j] && std::abs(cj[0] - c[0]) <= 1 && std::abs(cj[1] - c[1]) <= 1 &&
+                      std::abs(cj[2] - c[2]) <= 1);
+    }
+    if (anchor[i] || near) {
+      ++kept;
+      ASSERT_EQ(anchored.count(i), whole.count(i)) << "particle " << i;
+      for (auto e = 0; e < whole.count(i); ++e) {
+        ASSERT_EQ(anchored.j[anchored.begin(i) + e], whole.j[whole.begin(i) + e]);
+        ASSERT_EQ(anchored.w[anchored.begin(i) + e], whole.w[whole.begin(i) + e]);
+        ASSERT_EQ(anchored.f[anchored.begin(i) + e], whole.f[whole.begin(i) + e]);
+      }
+    } else {
+      ++skipped;
+      EXPECT_EQ(anchored.count(i), 0) << "particle " << i;
+      for (auto e = whole.begin(i); e < whole.end(i); ++e)
+        EXPECT_FALSE(anchor[whole.j[e]]) << "particle " << i;
+    }
+  }
+  EXPECT_GT(kept, 0u);
+  EXPECT_GT(skipped, store.numOwned() / 2); // most of the lattice is far from the block
+}
+
 namespace {
 // endRow's result for the given row, as (column, value) pairs
 std::vector<std::pair<PetscInt, PetscScalar>> closeRow(const std::vector<PetscInt> &cols,

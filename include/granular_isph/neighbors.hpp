@@ -36,7 +36,11 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
 // The same, calling rows_done(first, end) as soon as the rows of owned particles [first, end) are
 // complete (every few particles, in order, all of them once): a sum over each particle's pairs made
 // there reads them while they are in cache.
+// anchor (per local particle, may be null = every particle): an owned particle that is not an anchor
+// gets its pairs only where an anchor lies in its own or a neighbouring cell, else none (count 0). A
+// scene's walls far from any fluid then cost no search: their pairs would serve nothing.
 void buildNeighborList(const ParticleStore &store, int position, const Kernel &kernel, const CellGrid *grid,
-                       NeighborList *list, const std::function<void(std::size_t, std::size_t)> &rows_done);
+                       NeighborList *list, const std::function<void(std::size_t, std::size_t)> &rows_done,
+                       const char *anchor = nullptr);
 
 } // namespace granular_isph

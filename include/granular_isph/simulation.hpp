@@ -112,6 +112,8 @@ private:
   std::unique_ptr<Domain> domain_;
   Halo halo_;
   NeighborList neighbors_;
+  bool searched_ = false;           // the first, whole search is done
+  std::vector<char> search_anchor_; // per local particle: not a wall (buildNeighborList's anchor)
   std::unique_ptr<OutputWriter> output_;
   std::unique_ptr<ProbeWriter> probes_;
   Clock clock_;
