@@ -19,6 +19,24 @@
 
 using namespace granular_isph;
 
+namespace {
+// The points into `store` (its core fields registered as f) in the storage order of Domain::migrate:
+// by cell of `grid`, then by x, then by a stable key (here the points' own order).
+void storeInCellOrder(const CellGrid &grid, const std::vector<std::array<double, 3>> &points,
+                      const CoreFields &f, ParticleStore *store) {
+  std::vector<std::size_t> order(points.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    const std::int64_t ca = grid.cellOf(points[a].data()), cb = grid.cellOf(points[b].data());
+    return ca != cb ? ca < cb : points[a][0] < points[b][0];
+  });
+  store->resize(points.size(), 0);
+  double *pos = store->real(f.position);
+  for (std::size_t k = 0; k < order.size(); ++k)
+    for (int a = 0; a < 3; ++a) pos[3 * k + a] = points[order[k]][a];
+}
+} // namespace
+
 TEST(NeighborList, OnDomainCellsAscendingAndSamePairsAsThePlainGrid) {
   const int dim = 3, n = 10;
   const double dx = 0.01;
@@ -32,19 +50,9 @@ TEST(NeighborList, OnDomainCellsAscendingAndSamePairsAsThePlainGrid) {
     for (int y = 0; y < n; ++y)
       for (int x = 0; x < n; ++x)
         points.push_back({(x + 0.5) * dx + u(rng), (y + 0.5) * dx + u(rng), (z + 0.5) * dx + u(rng)});
-  // the store order of Domain::migrate: by cell, then by x, then by a stable key (here the lattice index)
-  std::vector<std::size_t> order(points.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    const std::int64_t ca = grid.cellOf(points[a].data()), cb = grid.cellOf(points[b].data());
-    return ca != cb ? ca < cb : points[a][0] < points[b][0];
-  });
   ParticleStore store;
   const CoreFields f = registerCoreFields(&store);
-  store.resize(points.size(), 0);
-  double *pos = store.real(f.position);
-  for (std::size_t k = 0; k < order.size(); ++k)
-    for (int a = 0; a < 3; ++a) pos[3 * k + a] = points[order[k]][a];
+  storeInCellOrder(grid, points, f, &store);
   NeighborList plain, on_grid;
   buildNeighborList(store, f.position, kernel, &plain);
   buildNeighborList(store, f.position, kernel, &grid, &on_grid);
@@ -75,21 +83,13 @@ TEST(NeighborList, AnchorsKeepTheirNeighboursPairsAndFarParticlesHaveNone) {
   for (int z = 0; z < n; ++z)
     for (int y = 0; y < n; ++y)
       for (int x = 0; x < n; ++x) points.push_back({(x + 0.5) * dx, (y + 0.5) * dx, (z + 0.5) * dx});
-  std::vector<std::size_t> order(points.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    const std::int64_t ca = grid.cellOf(points[a].data()), cb = grid.cellOf(points[b].data());
-    return ca != cb ? ca < cb : points[a][0] < points[b][0];
-  });
   ParticleStore store;
   const CoreFields f = registerCoreFields(&store);
-  store.resize(points.size(), 0);
-  double *pos = store.real(f.position);
+  storeInCellOrder(grid, points, f, &store);
+  const double *pos = store.real(f.position);
   std::vector<char> anchor(points.size());
-  for (std::size_t k = 0; k < order.size(); ++k) {
-    for (int a = 0; a < 3; ++a) pos[3 * k + a] = points[order[k]][a];
+  for (std::size_t k = 0; k < points.size(); ++k)
     anchor[k] = pos[3 * k] < 3 * dx && pos[3 * k + 1] < 3 * dx && pos[3 * k + 2] < 6 * dx;
-  }
   NeighborList whole, anchored;
   auto none = [](std::size_t, std::size_t) {};
   buildNeighborList(store, f.position, kernel, &grid, &whole, none);
