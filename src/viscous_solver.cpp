@@ -130,11 +130,13 @@ PetscErrorCode ViscousSolver::predictMatrixFree(const IsphContext &ctx, double d
   }
   PetscCall(PetscLogEventEnd(stepEvents().visc_jacobi, 0, 0, 0, 0));
   if (!converged) {
-    // back to v^n (the matrix path lags its wall terms on velocity_star) and to the matrix until its
-    // margin meets the rule again
+    // back to v^n (the matrix path lags its wall terms on velocity_star) and to the matrix for the rest
+    // of the run: the rule judges the last step's matrix (another dt, other pairs), so near the rule
+    // the two paths could alternate, every other step paying this pass in vain
     for (std::size_t i : ctx.fluid)
       for (int d = 0; d < 3; ++d) vs[3 * i + d] = v[3 * i + d];
     matrix_free_ = false;
+    matrix_free_margin_ = 0.0;
     PetscCall(
         PetscInfo_Private(PETSC_FUNCTION_NAME, nullptr,
                           "visc: matrix-free Jacobi not taken at step %lld (margin %g, rule %g, %d sweeps)\n",

@@ -79,7 +79,7 @@ public:
 private:
   PetscErrorCode predictExplicit(const IsphContext &ctx, double dt);
   // solved: false when the margin was below the rule or the sweeps did not converge; velocity_star is
-  // then as it was and the matrix path solves the step
+  // then as it was and the matrix path solves this step and the rest of the run
   PetscErrorCode predictMatrixFree(const IsphContext &ctx, double dt, ViscousReport *report, bool *solved);
   PetscErrorCode predictCoupled(const IsphContext &ctx, double dt, PetscInt nlocal, bool same_pattern,
                                 double skip_below, ViscousReport *report);
