@@ -23,7 +23,6 @@ void finishRow(const ViscousJacobiSystem &system, std::size_t k, int dim, const 
 void buildViscousJacobiSystem(const IsphContext &ctx, double dt, const double *x0,
                               ViscousJacobiSystem *system, double *out, double residual2[3], double rhs2[3]) {
   const int dim = ctx.config->dim;
-  // only the fluid rows' pairs are read, and beginRow clears them: no pass over the whole list
   system->coefficient.resize(ctx.pairs->j.size());
   system->diagonal.assign(3 * ctx.fluid.size(), 1.0);
   system->rhs.assign(3 * ctx.fluid.size(), 0.0);
@@ -34,20 +33,21 @@ void buildViscousJacobiSystem(const IsphContext &ctx, double dt, const double *x
     const double *x;
     double *out, *residual2, *rhs2;
     int dim;
-    double off = 0.0, s[3] = {0, 0, 0}; // sum_j |a_ij| and sum_j (-a_ij) x_j of the open row
-    void beginRow(std::size_t, std::size_t i, std::size_t) {
-      off = s[0] = s[1] = s[2] = 0.0;
-      std::fill(sys->coefficient.begin() + pairs->begin(i), sys->coefficient.begin() + pairs->end(i), 0.0);
-    }
-    void entry(std::int64_t e, int j, double value) {
-      sys->coefficient[static_cast<std::size_t>(e)] = -value;
-      off -= value;
-      const double *xj = &x[3 * static_cast<std::size_t>(j)];
-      s[0] -= value * xj[0];
-      s[1] -= value * xj[1];
-      s[2] -= value * xj[2];
-    }
-    void endRow(std::size_t k, std::size_t i, double diagonal, const double *shift, const double *b) {
+    void row(std::size_t k, std::size_t i, const ViscousEntry *entries, std::size_t count, double diagonal,
+             const double *shift, const double *b) {
+      double *coefficient = sys->coefficient.data();
+      // only the fluid rows' pairs are read, and they are cleared here: no pass over the whole list
+      std::fill(coefficient + pairs->begin(i), coefficient + pairs->end(i), 0.0);
+      double off = 0.0, s[3] = {0, 0, 0}; // sum_j |a_ij| and sum_j (-a_ij) x_j
+      for (std::size_t q = 0; q < count; ++q) {
+        const double c = -entries[q].value;
+        coefficient[entries[q].pair] = c;
+        off += c;
+        const double *xj = &x[3 * static_cast<std::size_t>(entries[q].neighbour)];
+        s[0] += c * xj[0];
+        s[1] += c * xj[1];
+        s[2] += c * xj[2];
+      }
       for (int d = 0; d < dim; ++d) {
         const double a_ii = diagonal + shift[d];
         sys->diagonal[3 * k + d] = a_ii;

@@ -2,19 +2,28 @@
 // The rows of the viscous predictor (eq. 8), one per fluid particle, handed to a sink: the assembled
 // matrix (assembleViscousRows) and the matrix-free Jacobi solve (viscous_jacobi.cpp) are then the same
 // equations, term for term and rounding for rounding. For row k (particle i = ctx.fluid[k]):
-//   sink.beginRow(k, i, room)             room: the particle's pair count
-//   sink.entry(e, j, value)               fluid neighbour j of pair e; value: the matrix entry, -V dt a_ij
-//   sink.endRow(k, i, diagonal, shift, rhs)
-//     diagonal: component 0's a_ii; shift[d]: component d's a_ii minus it; rhs[d]: component d's
-//     right-hand side (d < dim)
+//   sink.row(k, i, entries, count, diagonal, shift, rhs)
+//     entries[0 .. count): the fluid neighbours in pair order, {pair e, neighbour j, the matrix entry
+//     -V dt a_ij}; diagonal: component 0's a_ii; shift[d]: component d's a_ii minus it; rhs[d]:
+//     component d's right-hand side (d < dim)
+// A row's entries are handed over together, so that a sink's sums stay in registers: stores through
+// the sink's own pointers, made per pair, could alias its members and made the compiler keep them in
+// memory (a store-to-load chain a pair).
 // The wall terms are those documented at assembleViscousRows (viscous_solver.hpp).
 #include "granular_isph/boundary.hpp"
 #include "granular_isph/isph_context.hpp"
 #include "granular_isph/rheology.hpp"
 
 #include <cmath>
+#include <vector>
 
 namespace granular_isph {
+
+struct ViscousEntry {
+  std::int64_t pair;
+  int neighbour;
+  double value;
+};
 
 template <class Sink>
 void forEachViscousRow(const IsphContext &ctx, double dt, Sink &sink) {
@@ -33,6 +42,7 @@ void forEachViscousRow(const IsphContext &ctx, double dt, Sink &sink) {
   const int *neighbour = p.j.data();
   const double *F = p.f.data();
   const double laplacian_scale = ctx.laplacian_scale, eta2 = ctx.eta2;
+  std::vector<ViscousEntry> entries;
   for (std::size_t k = 0; k < ctx.fluid.size(); ++k) {
     const std::size_t i = ctx.fluid[k];
     // wall sums of the tangential term dt a beta (I - n n)(v_i - v_w): its diagonal part per component,
@@ -40,7 +50,9 @@ void forEachViscousRow(const IsphContext &ctx, double dt, Sink &sink) {
     double diag = 1.0, wall[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}}, wall_rhs[3] = {0, 0, 0};
     double implicit[3] = {0, 0, 0}; // the implicit diagonal D of the wall term per component
     const std::int64_t begin = p.begin(i), end = p.end(i);
-    sink.beginRow(k, i, static_cast<std::size_t>(end - begin));
+    if (entries.size() < static_cast<std::size_t>(end - begin))
+      entries.resize(static_cast<std::size_t>(end - begin));
+    std::size_t count = 0;
     for (auto e = begin; e < end; ++e) {
       const int j = neighbour[e];
       // as ctx.pair, ctx.laplacianWeight and ctx.pairNu
@@ -56,7 +68,7 @@ void forEachViscousRow(const IsphContext &ctx, double dt, Sink &sink) {
       const double a = nu_ij * (-2.0 * laplacian_scale * V * F[e] * r2 / (r2 + eta2));
       if (fluid) {
         diag += dt * a;
-        sink.entry(e, j, -V * dt * a);
+        entries[count++] = {e, j, -V * dt * a};
       } else if (no_slip) {
         const double *n = &normal[3 * j];
         const double w = dt * a * noSlipFactor(&x[3 * i], &x[3 * j], n, depth[j], c.wall_beta_max, c.dx);
@@ -82,7 +94,7 @@ void forEachViscousRow(const IsphContext &ctx, double dt, Sink &sink) {
       rhs[d] = V * (v[3 * i + d] + dt * (c.gravity[d] - grad_p[d] / c.rho) + wall_rhs[d] + cross);
     }
     // the matrix is component 0's; the others differ from it on the diagonal only
-    sink.endRow(k, i, V * (diag + implicit[0]), shift, rhs);
+    sink.row(k, i, entries.data(), count, V * (diag + implicit[0]), shift, rhs);
   }
 }
 

@@ -8,7 +8,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <optional>
 
 namespace granular_isph {
 
@@ -169,22 +168,21 @@ void assembleViscousRows(const IsphContext &ctx, double dt, RowBuffer *rows, std
   if (diagonal_shift) diagonal_shift->assign(dim * ctx.fluid.size(), 0.0);
   struct MatrixRows {
     RowBuffer *rows;
-    const std::int64_t *row;
+    const std::int64_t *row_of;
     std::vector<double> *rhs, *shift;
     int dim;
-    std::optional<OrderedRow> out;
-    void beginRow(std::size_t, std::size_t i, std::size_t room) {
-      out.emplace(rows, room, static_cast<PetscInt>(row[i]));
-    }
-    void entry(std::int64_t, int j, double value) { out->add(static_cast<PetscInt>(row[j]), value); }
-    void endRow(std::size_t k, std::size_t, double diagonal, const double *s, const double *b) {
-      out->close(diagonal);
+    void row(std::size_t k, std::size_t i, const ViscousEntry *entries, std::size_t count, double diagonal,
+             const double *s, const double *b) {
+      OrderedRow out(rows, count, static_cast<PetscInt>(row_of[i]));
+      for (std::size_t q = 0; q < count; ++q)
+        out.add(static_cast<PetscInt>(row_of[entries[q].neighbour]), entries[q].value);
+      out.close(diagonal);
       for (int d = 0; d < dim; ++d) {
         if (shift) (*shift)[dim * k + d] = s[d];
         (*rhs)[3 * k + d] = b[d];
       }
     }
-  } sink{rows, row, rhs, diagonal_shift, dim, std::nullopt};
+  } sink{rows, row, rhs, diagonal_shift, dim};
   forEachViscousRow(ctx, dt, sink);
 }
 
