@@ -48,6 +48,10 @@ Simulation::Simulation(MPI_Comm comm, Config config)
   wall_kernel_sum_ = latticeWallKernelSum(kernel_, config_.dx);
   rheology_ = makeRheologyModel(config_);
   anchor_ = store_.addReal("ppe_anchor", 1, kHalo);
+  // the density a wall has with walls alone within its support, from the first (whole) search: what a
+  // wall the search skips (prepare) has, the fluid being out of its reach
+  if (config_.motion == Motion::Isph)
+    wall_dry_density_ = store_.addReal("wall_dry_density", 1, kMigrate | kRestartOptional);
   // checkpointed, so that a restart continues with the same guesses (bit for bit); a checkpoint
   // without it restarts from the guess v^n
   if (config_.motion == Motion::Isph && config_.viscosity_scheme == ViscosityScheme::Implicit &&
@@ -157,6 +161,21 @@ PetscErrorCode Simulation::decompose(PetscBool owner_known) {
   PetscFunctionReturn(0);
 }
 
+void Simulation::recordWallDryDensity() {
+  // summationDensity's sum with the wall neighbours only, in the same order: for a wall whose support
+  // holds walls alone it is the same sum (the same terms; their order is the search's)
+  const std::int64_t *kind = store_.integer(fields_.kind);
+  const double *mass = store_.real(fields_.mass), w0 = kernel_.value(0.0);
+  double *dry = store_.real(wall_dry_density_);
+  for (std::size_t i = 0; i < store_.numOwned(); ++i) {
+    if (kind[i] != kWall) continue;
+    double rho = mass[i] * w0;
+    for (auto k = neighbors_.begin(i); k < neighbors_.end(i); ++k)
+      if (kind[neighbors_.j[k]] == kWall) rho += mass[neighbors_.j[k]] * neighbors_.w[k];
+    dry[i] = rho / density_scale_;
+  }
+}
+
 PetscErrorCode Simulation::checkOverlaps() const {
   PetscFunctionBeginUser;
   // Two particles closer than dx/4 are almost surely overlapping primitives (a block or cylinder inside
@@ -228,8 +247,8 @@ PetscErrorCode Simulation::prepare() {
   const double *mass = store_.real(fields_.mass), w0 = kernel_.value(0.0);
   // After the first search (which the overlap check and the first output read whole), a wall particle
   // with no fluid or structure particle in its cells gets no pairs: its pairs would serve only its own
-  // density, an output, which then keeps its last value (the walls do not move). In a dam break most
-  // of the tank is such walls (docs/performance.md session 27).
+  // density, an output, which is then its dry density (walls alone in its support; the walls do not
+  // move). In a dam break most of the tank is such walls (docs/theory.md 4).
   const char *anchor = nullptr;
   if (config_.motion == Motion::Isph && searched_) {
     const std::int64_t *kind = store_.integer(fields_.kind);
@@ -240,16 +259,18 @@ PetscErrorCode Simulation::prepare() {
   buildNeighborList(
       store_, fields_.position, kernel_, &domain_->grid(), &neighbors_,
       [&](std::size_t first, std::size_t end) {
-        // runs of searched rows (a row without pairs is a skipped wall: it keeps its density)
+        // runs of searched rows; a row without pairs is a skipped wall, whose density is its dry one
         for (std::size_t a = first; a < end;) {
           std::size_t b = a;
           while (b < end && (!anchor || anchor[b] || neighbors_.count(b) > 0)) ++b;
           summationDensity(neighbors_, mass, w0, a, b, rho);
           for (std::size_t i = a; i < b; ++i) rho[i] /= density_scale_;
-          for (a = b; a < end && anchor && !anchor[a] && neighbors_.count(a) == 0;) ++a;
+          for (a = b; a < end && anchor && !anchor[a] && neighbors_.count(a) == 0; ++a)
+            rho[a] = store_.real(wall_dry_density_)[a];
         }
       },
       anchor);
+  if (!searched_ && wall_dry_density_ >= 0) recordWallDryDensity();
   searched_ = true;
   PetscCall(PetscLogStagePop());
   PetscCall(PetscLogStagePush(stages.state));

@@ -113,6 +113,7 @@ private:
   Halo halo_;
   NeighborList neighbors_;
   bool searched_ = false;           // the first, whole search is done
+  void recordWallDryDensity();      // after the first search
   std::vector<char> search_anchor_; // per local particle: not a wall (buildNeighborList's anchor)
   std::unique_ptr<OutputWriter> output_;
   std::unique_ptr<ProbeWriter> probes_;
@@ -125,7 +126,8 @@ private:
   PicardReport picard_report_;
   int wall_force_ = -1; // field: viscous impulse on wall particles since the last output (-output_wall_force)
   int visc_rate_ = -1;  // field: (v* - v^n) / dt of the particle's last step (-visc_guess)
-  int wall_force_step_ = -1; // field: the viscous force on wall particles of this step
+  int wall_dry_density_ = -1; // field: a wall's density with walls alone in its support (prepare)
+  int wall_force_step_ = -1;  // field: the viscous force on wall particles of this step
   double last_output_time_ = 0.0;
   ViscousReport visc_report_;
   SolveReport ppe_report_;
