@@ -171,13 +171,16 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
   // instead of one per halving of the range).
   std::int64_t hint_begin[9] = {}, hint_end[9] = {};
   std::int64_t hint_cell = -1;
+  bool near_anchor = false; // an anchor in the cells around hint_cell
   for (std::size_t i = 0; i < nowned; ++i) {
     const std::int64_t ci = cell[i];
     const bool hinted = ci == hint_cell;
     hint_cell = ci;
     const int cx = static_cast<int>(ci % n[0]), cy = static_cast<int>((ci / n[0]) % n[1]),
               cz = static_cast<int>(ci / (static_cast<std::int64_t>(n[0]) * n[1]));
-    if (anchor && !anchor[i] && !nearAnchor(cx, cy, cz)) {
+    // (the particles of a cell come one after the other: its answer is asked once)
+    if (anchor && !hinted) near_anchor = nearAnchor(cx, cy, cz);
+    if (anchor && !anchor[i] && !near_anchor) {
       list->offsets[i + 1] = static_cast<std::int64_t>(list->j.size() + hits);
       continue;
     }

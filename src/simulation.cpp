@@ -259,15 +259,11 @@ PetscErrorCode Simulation::prepare() {
   buildNeighborList(
       store_, fields_.position, kernel_, &domain_->grid(), &neighbors_,
       [&](std::size_t first, std::size_t end) {
-        // runs of searched rows; a row without pairs is a skipped wall, whose density is its dry one
-        for (std::size_t a = first; a < end;) {
-          std::size_t b = a;
-          while (b < end && (!anchor || anchor[b] || neighbors_.count(b) > 0)) ++b;
-          summationDensity(neighbors_, mass, w0, a, b, rho);
-          for (std::size_t i = a; i < b; ++i) rho[i] /= density_scale_;
-          for (a = b; a < end && anchor && !anchor[a] && neighbors_.count(a) == 0; ++a)
-            rho[a] = store_.real(wall_dry_density_)[a];
-        }
+        summationDensity(neighbors_, mass, w0, first, end, rho);
+        // a row without pairs that is not an anchor is a skipped wall: its density is its dry one
+        const double *dry = anchor ? store_.real(wall_dry_density_) : nullptr;
+        for (std::size_t i = first; i < end; ++i)
+          rho[i] = dry && !anchor[i] && neighbors_.count(i) == 0 ? dry[i] : rho[i] / density_scale_;
       },
       anchor);
   if (!searched_ && wall_dry_density_ >= 0) recordWallDryDensity();
