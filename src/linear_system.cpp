@@ -128,9 +128,13 @@ void RowBuffer::endRow() {
   // off-diagonal block); the diagonal is the local column of this row
   const PetscInt k = numRows();
   PetscReal sum = 0.0, diag = 0.0, off = 0.0;
+  // both sums in registers (x + 0.0 is x here: the sums are never -0), not one picked by address
   for (std::size_t e = static_cast<std::size_t>(di.back()); e < dj.size(); ++e) {
-    sum += std::fabs(da[e]);
-    (dj[e] == k ? diag : off) += std::fabs(da[e]);
+    const PetscReal a = std::fabs(da[e]);
+    const bool on_diagonal = dj[e] == k;
+    sum += a;
+    diag += on_diagonal ? a : 0.0;
+    off += on_diagonal ? 0.0 : a;
   }
   for (std::size_t e = static_cast<std::size_t>(oi.back()); e < oj.size(); ++e) {
     sum += std::fabs(oa[e]);
