@@ -35,7 +35,7 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
 
 void buildNeighborList(const ParticleStore &store, int position, const Kernel &kernel, const CellGrid *grid,
                        NeighborList *list, const std::function<void(std::size_t, std::size_t)> &rows_done,
-                       const char *anchor) {
+                       const char *searched) {
   const int d = kernel.dim();
   // Pairs at the support radius carry W = grad W = 0; cutting slightly inside it makes lattice pairs
   // at exactly the support (common at h/dx = 1.5) independent of the rounding of periodic shifts.
@@ -104,21 +104,6 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
     for (std::size_t k = 0; k < nlocal; ++k)
       xs[a][k] = a < d ? x[3 * static_cast<std::size_t>(sorted[k]) + a] : 0.0;
   }
-  // the cells holding an anchor (empty: every particle is searched)
-  std::vector<char> anchored_cell;
-  if (anchor) {
-    anchored_cell.assign(static_cast<std::size_t>(ncells), 0);
-    for (std::size_t i = 0; i < nlocal; ++i)
-      if (anchor[i]) anchored_cell[static_cast<std::size_t>(cell[i])] = 1;
-  }
-  auto nearAnchor = [&](int cx, int cy, int cz) {
-    for (int z = std::max(0, cz - 1); z <= std::min(n[2] - 1, cz + 1); ++z)
-      for (int y = std::max(0, cy - 1); y <= std::min(n[1] - 1, cy + 1); ++y)
-        for (int c = std::max(0, cx - 1); c <= std::min(n[0] - 1, cx + 1); ++c)
-          if (anchored_cell[static_cast<std::size_t>((static_cast<std::int64_t>(z) * n[1] + y) * n[0] + c)])
-            return true;
-    return false;
-  };
   std::vector<double> r2(64);
   // the pairs before they are appended: neighbours and squared distances, then W and F
   std::vector<int> hit_j(256);
@@ -171,16 +156,13 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
   // instead of one per halving of the range).
   std::int64_t hint_begin[9] = {}, hint_end[9] = {};
   std::int64_t hint_cell = -1;
-  bool near_anchor = false; // an anchor in the cells around hint_cell
   for (std::size_t i = 0; i < nowned; ++i) {
     const std::int64_t ci = cell[i];
     const bool hinted = ci == hint_cell;
     hint_cell = ci;
     const int cx = static_cast<int>(ci % n[0]), cy = static_cast<int>((ci / n[0]) % n[1]),
               cz = static_cast<int>(ci / (static_cast<std::int64_t>(n[0]) * n[1]));
-    // (the particles of a cell come one after the other: its answer is asked once)
-    if (anchor && !hinted) near_anchor = nearAnchor(cx, cy, cz);
-    if (anchor && !anchor[i] && !near_anchor) {
+    if (searched && !searched[i]) {
       list->offsets[i + 1] = static_cast<std::int64_t>(list->j.size() + hits);
       continue;
     }

@@ -1,4 +1,5 @@
 #include "granular_isph/simulation.hpp"
+#include "granular_isph/wall_fields.hpp"
 
 #include "granular_isph/boundary.hpp"
 #include "granular_isph/errors.hpp"
@@ -50,8 +51,10 @@ Simulation::Simulation(MPI_Comm comm, Config config)
   anchor_ = store_.addReal("ppe_anchor", 1, kHalo);
   // the density a wall has with walls alone within its support, from the first (whole) search: what a
   // wall the search skips (prepare) has, the fluid being out of its reach
-  if (config_.motion == Motion::Isph)
+  if (config_.motion == Motion::Isph) {
     wall_dry_density_ = store_.addReal("wall_dry_density", 1, kMigrate | kRestartOptional);
+    wall_sums_ = store_.addReal("wall_sums", 3, kHalo); // completeWallFields
+  }
   // checkpointed, so that a restart continues with the same guesses (bit for bit); a checkpoint
   // without it restarts from the guess v^n
   if (config_.motion == Motion::Isph && config_.viscosity_scheme == ViscosityScheme::Implicit &&
@@ -245,27 +248,28 @@ PetscErrorCode Simulation::prepare() {
   // its time is the Neighbours stage's
   double *rho = store_.real(fields_.density);
   const double *mass = store_.real(fields_.mass), w0 = kernel_.value(0.0);
-  // After the first search (which the overlap check and the first output read whole), a wall particle
-  // with no fluid or structure particle in its cells gets no pairs: its pairs would serve only its own
-  // density, an output, which is then its dry density (walls alone in its support; the walls do not
-  // move). In a dam break most of the tank is such walls (docs/theory.md 4).
-  const char *anchor = nullptr;
-  if (config_.motion == Motion::Isph && searched_) {
+  // After the first search (which the overlap check, the dry densities and the first output read
+  // whole), the walls get no pairs: their rows would serve only their own density and pressure, outputs,
+  // which completeWallFields takes from the fluid's side when they are written (docs/theory.md 4). In a
+  // 3D dam break of 400k particles those rows were 16 % of the pairs.
+  walls_skipped_ = config_.motion == Motion::Isph && searched_;
+  const char *searched = nullptr;
+  if (walls_skipped_) {
     const std::int64_t *kind = store_.integer(fields_.kind);
-    search_anchor_.resize(store_.numLocal());
-    for (std::size_t i = 0; i < store_.numLocal(); ++i) search_anchor_[i] = kind[i] != kWall;
-    anchor = search_anchor_.data();
+    searched_rows_.resize(store_.numLocal());
+    for (std::size_t i = 0; i < store_.numLocal(); ++i) searched_rows_[i] = kind[i] != kWall;
+    searched = searched_rows_.data();
   }
   buildNeighborList(
       store_, fields_.position, kernel_, &domain_->grid(), &neighbors_,
       [&](std::size_t first, std::size_t end) {
         summationDensity(neighbors_, mass, w0, first, end, rho);
-        // a row without pairs that is not an anchor is a skipped wall: its density is its dry one
-        const double *dry = anchor ? store_.real(wall_dry_density_) : nullptr;
+        // a wall's row is empty: its dry density until completeWallFields adds the fluid's part
+        const double *dry = searched ? store_.real(wall_dry_density_) : nullptr;
         for (std::size_t i = first; i < end; ++i)
-          rho[i] = dry && !anchor[i] && neighbors_.count(i) == 0 ? dry[i] : rho[i] / density_scale_;
+          rho[i] = dry && !searched[i] ? dry[i] : rho[i] / density_scale_;
       },
-      anchor);
+      searched);
   if (!searched_ && wall_dry_density_ >= 0) recordWallDryDensity();
   searched_ = true;
   PetscCall(PetscLogStagePop());
@@ -597,9 +601,6 @@ PetscErrorCode Simulation::isphStep(double dt) {
   contact_particles_ = static_cast<std::int64_t>(contact[3]);
   for (int a = 0; a < 3; ++a) contact_force_[a] = contact[a] / dt;
   PetscCall(rejectRunawayStep(ctx, dt));
-  PetscCall(PetscLogEventBegin(stepEvents().wall_pressure, 0, 0, 0, 0));
-  interpolateWallPressure(ctx);
-  PetscCall(PetscLogEventEnd(stepEvents().wall_pressure, 0, 0, 0, 0));
   // 1c. positions, with particle shifting
   std::vector<double> shift;
   PetscCall(PetscLogEventBegin(stepEvents().shifting, 0, 0, 0, 0));
@@ -769,13 +770,32 @@ PetscErrorCode Simulation::appendStepRecords() {
   PetscFunctionReturn(0);
 }
 
+PetscErrorCode Simulation::completeWallFields() {
+  PetscFunctionBeginUser;
+  if (!walls_skipped_ || wall_fields_step_ == clock_.step) PetscFunctionReturn(0);
+  PetscCall(PetscLogEventBegin(stepEvents().wall_pressure, 0, 0, 0, 0));
+  double *sums = store_.real(wall_sums_);
+  wallSumsFromNeighbours(config_, neighbors_, store_, fields_, sums);
+  PetscCall(halo_.scatterAddReal(&store_, wall_sums_));
+  finishWallFields(store_, fields_, store_.real(wall_dry_density_), density_scale_, sums,
+                   store_.real(fields_.density), store_.real(fields_.pressure));
+  wall_fields_step_ = clock_.step;
+  PetscCall(PetscLogEventEnd(stepEvents().wall_pressure, 0, 0, 0, 0));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode Simulation::writeDue(bool at_end) {
   PetscFunctionBeginUser;
   const LogStages &stages = logStages();
   PetscCall(PetscLogStagePush(stages.output));
   const double eps = kTimeTolerance * config_.dt;
   const bool fields_due = clock_.time >= clock_.next_output - eps;
-  if (fields_due || (at_end && fields_step_ != clock_.step)) {
+  const bool checkpoint_due = config_.checkpoint_interval > 0 && clock_.time >= clock_.next_checkpoint - eps;
+  const bool fields_now = fields_due || (at_end && fields_step_ != clock_.step);
+  const bool checkpoint_now =
+      checkpoint_due || (at_end && clock_.step > 0 && checkpoint_step_ != clock_.step);
+  if (fields_now || checkpoint_now) PetscCall(completeWallFields());
+  if (fields_now) {
     const double start = MPI_Wtime();
     PetscCall(writeFieldsWithMeanWallForce());
     fields_step_ = clock_.step;
@@ -783,8 +803,7 @@ PetscErrorCode Simulation::writeDue(bool at_end) {
     if (config_.output_interval > 0)
       while (clock_.next_output <= clock_.time + eps) clock_.next_output += config_.output_interval;
   }
-  const bool checkpoint_due = config_.checkpoint_interval > 0 && clock_.time >= clock_.next_checkpoint - eps;
-  if (checkpoint_due || (at_end && clock_.step > 0 && checkpoint_step_ != clock_.step)) {
+  if (checkpoint_now) {
     if (checkpoint_due)
       while (clock_.next_checkpoint <= clock_.time + eps)
         clock_.next_checkpoint += config_.checkpoint_interval;

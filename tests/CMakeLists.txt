@@ -8,7 +8,7 @@ target_link_libraries(unit_tests PRIVATE granular_isph_core GTest::gtest)
 target_compile_options(unit_tests PRIVATE -Wall -Wextra)
 
 add_executable(mpi_tests test_main.cpp test_decomposition.cpp test_isph_matrices.cpp test_pc_reuse.cpp test_block_cg.cpp
-                         test_step_rejection.cpp test_viscous_jacobi.cpp test_far_walls.cpp)
+                         test_step_rejection.cpp test_viscous_jacobi.cpp test_wall_fields.cpp)
 target_link_libraries(mpi_tests PRIVATE granular_isph_core GTest::gtest)
 target_compile_options(mpi_tests PRIVATE -Wall -Wextra)
 

@@ -70,11 +70,11 @@ TEST(NeighborList, OnDomainCellsAscendingAndSamePairsAsThePlainGrid) {
   EXPECT_EQ(unsorted_rows, 0u);
 }
 
-// With anchors (buildNeighborList's last argument): the anchors and every particle with an anchor in
-// its own or a neighbouring cell keep the whole search's pairs, in the same order with the same values;
-// the others get none, and the whole search gave them no anchor neighbour either. Here the anchors are
-// a block in one corner of a lattice (a dam-break column in its tank).
-TEST(NeighborList, AnchorsKeepTheirNeighboursPairsAndFarParticlesHaveNone) {
+// With rows to search (buildNeighborList's last argument): the searched particles keep the whole
+// search's pairs, in the same order with the same values (the others among them), and the others get
+// none. Here the searched particles are a block in one corner of a lattice (the fluid of a dam break,
+// the rest its walls).
+TEST(NeighborList, SearchedRowsKeepTheWholeSearchsPairsAndTheOthersHaveNone) {
   const int dim = 3, n = 12;
   const double dx = 0.01;
   const Kernel kernel(KernelType::WendlandC2, dim, 1.5 * dx, 2.0);
@@ -87,39 +87,30 @@ TEST(NeighborList, AnchorsKeepTheirNeighboursPairsAndFarParticlesHaveNone) {
   const CoreFields f = registerCoreFields(&store);
   storeInCellOrder(grid, points, f, &store);
   const double *pos = store.real(f.position);
-  std::vector<char> anchor(points.size());
+  std::vector<char> searched(points.size());
   for (std::size_t k = 0; k < points.size(); ++k)
-    anchor[k] = pos[3 * k] < 3 * dx && pos[3 * k + 1] < 3 * dx && pos[3 * k + 2] < 6 * dx;
-  NeighborList whole, anchored;
+    searched[k] = pos[3 * k] < 3 * dx && pos[3 * k + 1] < 3 * dx && pos[3 * k + 2] < 6 * dx;
+  NeighborList whole, some;
   auto none = [](std::size_t, std::size_t) {};
   buildNeighborList(store, f.position, kernel, &grid, &whole, none);
-  buildNeighborList(store, f.position, kernel, &grid, &anchored, none, anchor.data());
-  std::size_t kept = 0, skipped = 0;
+  buildNeighborList(store, f.position, kernel, &grid, &some, none, searched.data());
+  std::size_t kept = 0, unsearched_neighbours = 0;
   for (std::size_t i = 0; i < store.numOwned(); ++i) {
-    const auto c = grid.coordsOf(&pos[3 * i]);
-    bool near = false;
-    for (std::size_t j = 0; j < store.numOwned(); ++j) {
-      const auto cj = grid.coordsOf(&pos[3 * j]);
-      near = near || (anchor[j] && std::abs(cj[0] - c[0]) <= 1 && std::abs(cj[1] - c[1]) <= 1 &&
-                      std::abs(cj[2] - c[2]) <= 1);
+    if (!searched[i]) {
+      EXPECT_EQ(some.count(i), 0) << "particle " << i;
+      continue;
     }
-    if (anchor[i] || near) {
-      ++kept;
-      ASSERT_EQ(anchored.count(i), whole.count(i)) << "particle " << i;
-      for (auto e = 0; e < whole.count(i); ++e) {
-        ASSERT_EQ(anchored.j[anchored.begin(i) + e], whole.j[whole.begin(i) + e]);
-        ASSERT_EQ(anchored.w[anchored.begin(i) + e], whole.w[whole.begin(i) + e]);
-        ASSERT_EQ(anchored.f[anchored.begin(i) + e], whole.f[whole.begin(i) + e]);
-      }
-    } else {
-      ++skipped;
-      EXPECT_EQ(anchored.count(i), 0) << "particle " << i;
-      for (auto e = whole.begin(i); e < whole.end(i); ++e)
-        EXPECT_FALSE(anchor[whole.j[e]]) << "particle " << i;
+    ++kept;
+    ASSERT_EQ(some.count(i), whole.count(i)) << "particle " << i;
+    for (auto e = 0; e < whole.count(i); ++e) {
+      ASSERT_EQ(some.j[some.begin(i) + e], whole.j[whole.begin(i) + e]);
+      ASSERT_EQ(some.w[some.begin(i) + e], whole.w[whole.begin(i) + e]);
+      ASSERT_EQ(some.f[some.begin(i) + e], whole.f[whole.begin(i) + e]);
+      unsearched_neighbours += !searched[static_cast<std::size_t>(whole.j[whole.begin(i) + e])];
     }
   }
-  EXPECT_GT(kept, 0u);
-  EXPECT_GT(skipped, store.numOwned() / 2); // most of the lattice is far from the block
+  EXPECT_EQ(kept, 3u * 3u * 6u);
+  EXPECT_GT(unsearched_neighbours, 0u); // the block's rows hold pairs with the unsearched particles
 }
 
 namespace {

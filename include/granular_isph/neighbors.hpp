@@ -36,11 +36,12 @@ void buildNeighborList(const ParticleStore &store, int position, const Kernel &k
 // The same, calling rows_done(first, end) as soon as the rows of owned particles [first, end) are
 // complete (every few particles, in order, all of them once): a sum over each particle's pairs made
 // there reads them while they are in cache.
-// anchor (per local particle, may be null = every particle): an owned particle that is not an anchor
-// gets its pairs only where an anchor lies in its own or a neighbouring cell, else none (count 0). A
-// scene's walls far from any fluid then cost no search: their pairs would serve nothing.
+// searched (per local particle, may be null = every particle): an owned particle not searched gets no
+// pairs (count 0); the others get all theirs, not searched ones among them. After the first search the
+// walls of an ISPH scene are not searched: only their own density and pressure, outputs, would read
+// their rows, and those come from the fluid's side (wall_fields.hpp).
 void buildNeighborList(const ParticleStore &store, int position, const Kernel &kernel, const CellGrid *grid,
                        NeighborList *list, const std::function<void(std::size_t, std::size_t)> &rows_done,
-                       const char *anchor = nullptr);
+                       const char *searched = nullptr);
 
 } // namespace granular_isph

@@ -66,6 +66,10 @@ public:
   // also grad p^n (ctx->old_pressure_gradient, ctx->wall_neighbour), computed in the correction
   // matrices' pass over the pairs.
   PetscErrorCode isphContext(IsphContext *ctx, PetscInt *nlocal_rows, bool old_pressure_gradient = false);
+  // The walls' density and pressure of the current state, from the fluid's side (wall_fields.hpp): the
+  // pair list has no wall rows after the first search. Called before every write (and by tests);
+  // collective.
+  PetscErrorCode completeWallFields();
 
 private:
   PetscErrorCode decompose(PetscBool owner_known);
@@ -114,7 +118,10 @@ private:
   NeighborList neighbors_;
   bool searched_ = false;           // the first, whole search is done
   void recordWallDryDensity();      // after the first search
-  std::vector<char> search_anchor_; // per local particle: not a wall (buildNeighborList's anchor)
+  std::vector<char> searched_rows_; // per local particle: not a wall (buildNeighborList's searched)
+  bool walls_skipped_ = false;      // the current pair list has no wall rows (completeWallFields)
+  long long wall_fields_step_ = -1; // the step whose wall density and pressure completeWallFields gave
+  int wall_sums_ = -1;              // field: completeWallFields' sums, 3 per local particle
   std::unique_ptr<OutputWriter> output_;
   std::unique_ptr<ProbeWriter> probes_;
   Clock clock_;
