@@ -115,9 +115,9 @@ TEST_P(ViscousJacobi, SweepIsTheAssembledSystem) {
   ASSERT_EQ(MatDestroy(&A), 0);
 }
 
-// The channel at nu dt / dx^2 = 1e-4 (margin about 0.999): from the second step on the predictor runs
-// matrix-free (the first builds the matrix that measures the margin), and after 5 steps the velocities
-// equal those of the matrix path (-visc_matrix_free_margin 0) to the solvers' tolerance.
+// The channel at nu dt / dx^2 = 1e-4 (margin about 0.999): from the first step on the predictor runs
+// matrix-free (the Jacobi build measures the margin; no matrix is ever built), and after 5 steps the
+// velocities equal those of the matrix path (-visc_matrix_free_margin 0) to the solvers' tolerance.
 TEST_P(ViscousJacobi, WaterLikeChannelFollowsTheMatrixPath) {
   const int dim = GetParam();
   std::map<std::int64_t, std::array<double, 3>> velocity[2];
@@ -131,8 +131,9 @@ TEST_P(ViscousJacobi, WaterLikeChannelFollowsTheMatrixPath) {
     ASSERT_EQ(s.setUp(), 0);
     for (int step = 1; step <= 5; ++step) {
       ASSERT_EQ(s.step(), 0);
-      EXPECT_EQ(s.lastViscousReport().matrix_free, run == 1 && step > 1) << "step " << step;
-      if (run == 1 && step > 1) {
+      EXPECT_EQ(s.lastViscousReport().matrix_free, run == 1) << "step " << step;
+      EXPECT_EQ(s.viscousSolver().matrix() == nullptr, run == 1) << "step " << step;
+      if (run == 1) {
         // every sweep is one iteration of each component; one sweep alone would not be checked
         EXPECT_GE(s.lastViscousReport().iterations, 2 * dim);
         EXPECT_LE(s.lastViscousReport().iterations, 4 * dim);
@@ -162,6 +163,33 @@ TEST_P(ViscousJacobi, WaterLikeChannelFollowsTheMatrixPath) {
         "measured: %dD channel, matrix-free against matrix viscous path after 5 steps: max |dv| = %.2e "
         "(max |v| %.3g m/s)\n",
         dim, worst, vmax);
+}
+
+// The channel at nu dt / dx^2 = 1 (margin far below the rule): the first step's Jacobi build measures
+// the margin, finds it below 0.99 and hands the step to the matrix path, which every step then takes;
+// the velocities are those of -visc_matrix_free_margin 0 bit for bit (the attempt leaves nothing
+// behind).
+TEST_P(ViscousJacobi, ViscousChannelFallsBackToTheMatrixAtTheFirstStep) {
+  const int dim = GetParam();
+  std::map<std::int64_t, std::array<double, 3>> velocity[2];
+  for (int run = 0; run < 2; ++run) {
+    Config c = wallChannel(dim, "jacobi_fallback");
+    c.dt = 0.01;
+    c.nu = c.dx * c.dx / c.dt;
+    c.visc_matrix_free_margin = run == 0 ? 0.0 : 0.99;
+    Simulation s(PETSC_COMM_WORLD, c);
+    ASSERT_EQ(s.setUp(), 0);
+    for (int step = 1; step <= 3; ++step) {
+      ASSERT_EQ(s.step(), 0);
+      EXPECT_FALSE(s.lastViscousReport().matrix_free) << "step " << step;
+      EXPECT_NE(s.viscousSolver().matrix(), nullptr) << "step " << step;
+    }
+    const std::int64_t *id = s.store().integer(s.fields().id), *kind = s.store().integer(s.fields().kind);
+    const double *v = s.store().real(s.fields().velocity);
+    for (std::size_t i = 0; i < s.store().numOwned(); ++i)
+      if (kind[i] == kFluid) velocity[run][id[i]] = {v[3 * i], v[3 * i + 1], v[3 * i + 2]};
+  }
+  EXPECT_EQ(velocity[0], velocity[1]);
 }
 
 INSTANTIATE_TEST_SUITE_P(Dimensions, ViscousJacobi, ::testing::Values(2, 3));

@@ -97,7 +97,9 @@ private:
   bool coupled_ready_ = false;
   std::vector<double> grad_nu_; // of the last coupled or explicit predict, for the wall forces
   double matrix_free_margin_ = 0.0;
-  bool matrix_free_ = false;            // the last margin measured met the rule
+  // the last margin measured met the rule; true before the first: the Jacobi build measures the step's
+  // own margin and falls back to the matrix below the rule, so the first step needs no matrix either
+  bool matrix_free_ = true;
   PetscBool user_solver_ = PETSC_FALSE; // -visc_ksp_type or -visc_pc_type given
   std::function<PetscErrorCode()> refresh_ghosts_;
   ViscousJacobiSystem jacobi_;
