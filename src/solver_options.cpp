@@ -139,9 +139,9 @@ PetscErrorCode solverOptionsFromOptions(MPI_Comm comm, Config *c) {
   PetscCall(readReal(
       ctx, "-visc_matrix_free_margin",
       "a constant-viscosity scene solves its viscous system by Jacobi sweeps over the particle pairs, "
-      "without a matrix, from the step after one whose viscous matrix was diagonally dominant by at least "
-      "this margin (water at an advective dt: 0.9999); 0 = never; a given -visc_ksp_type or "
-      "-visc_pc_type keeps the matrix [-]",
+      "without a matrix, while its rows are diagonally dominant by at least this margin (water at an "
+      "advective dt: 0.9999; measured in the sweeps' own pass, from the first step; below it the matrix "
+      "for the rest of the run); 0 = never; a given -visc_ksp_type or -visc_pc_type keeps the matrix [-]",
       &c->visc_matrix_free_margin));
   GISPH_INPUT_CHECK(c->visc_matrix_free_margin >= 0 && c->visc_matrix_free_margin < 1,
                     "-visc_matrix_free_margin %g: must be in [0, 1)", c->visc_matrix_free_margin);
