@@ -49,8 +49,8 @@ Simulation::Simulation(MPI_Comm comm, Config config)
   wall_kernel_sum_ = latticeWallKernelSum(kernel_, config_.dx);
   rheology_ = makeRheologyModel(config_);
   anchor_ = store_.addReal("ppe_anchor", 1, kHalo);
-  // the density a wall has with walls alone within its support, from the first (whole) search: what a
-  // wall the search skips (prepare) has, the fluid being out of its reach
+  // the density a wall has with walls alone within its support, from the first (whole) search: the
+  // base of the walls' written density (completeWallFields; walls have no pairs after that search)
   if (config_.motion == Motion::Isph) {
     wall_dry_density_ = store_.addReal("wall_dry_density", 1, kMigrate | kRestartOptional);
     wall_sums_ = store_.addReal("wall_sums", 3, kHalo); // completeWallFields
