@@ -104,8 +104,8 @@ PetscErrorCode ViscousSolver::predictMatrixFree(const IsphContext &ctx, double d
   PetscReal floor[3] = {0, 0, 0};
   for (int d = 0; d < dim; ++d)
     PetscCall(solver_.residualFloor(std::sqrt(sums[6 + d]), ctx.volume, &floor[d]));
-  // Two digits a sweep at the rule's default (0.99) meet rtol 1e-8 in 4-5 sweeps; a margin that fell
-  // since the last step can take more, and past this count the matrix path is the better solver.
+  // Two digits a sweep at the rule's default (0.99) meet rtol 1e-8 in 4-5 sweeps; a lower rule takes
+  // more, and past this count the matrix path is the better solver.
   const int max_sweeps = 50;
   bool converged = false;
   int sweep = 1;
@@ -130,16 +130,15 @@ PetscErrorCode ViscousSolver::predictMatrixFree(const IsphContext &ctx, double d
   PetscCall(PetscLogEventEnd(stepEvents().visc_jacobi, 0, 0, 0, 0));
   if (!converged) {
     // back to v^n (the matrix path lags its wall terms on velocity_star) and to the matrix for the rest
-    // of the run: the rule judges the last step's matrix (another dt, other pairs), so near the rule
-    // the two paths could alternate, every other step paying this pass in vain
+    // of the run: near the rule the two paths could otherwise alternate, every other step paying this
+    // pass in vain
     for (std::size_t i : ctx.fluid)
       for (int d = 0; d < 3; ++d) vs[3 * i + d] = v[3 * i + d];
-    matrix_free_ = false;
-    matrix_free_margin_ = 0.0;
     PetscCall(
         PetscInfo_Private(PETSC_FUNCTION_NAME, nullptr,
                           "visc: matrix-free Jacobi not taken at step %lld (margin %g, rule %g, %d sweeps)\n",
                           ctx.step, margin, matrix_free_margin_, sweep));
+    matrix_free_margin_ = 0.0; // the rule is off for the rest of the run
     PetscFunctionReturn(0);
   }
   *solved = true;
@@ -274,11 +273,10 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
     PetscFunctionReturn(0);
   }
   grad_nu_.clear();
-  // a constant viscosity's system, solved as it comes (no Picard iterate to judge): matrix-free when
-  // the last margin allowed it
-  const bool matrix_free_eligible = matrix_free_margin_ > 0 && !user_solver_ && refresh_ghosts_ &&
-                                    !ctx.viscosity && !same_pattern && skip_below < 0;
-  if (matrix_free_eligible && matrix_free_) {
+  // a constant viscosity's system, solved as it comes (no Picard iterate to judge): matrix-free while
+  // the rule is on (its sweeps measure the step's margin and turn it off below the rule)
+  if (matrix_free_margin_ > 0 && !user_solver_ && refresh_ghosts_ && !ctx.viscosity && !same_pattern &&
+      skip_below < 0) {
     bool solved = false;
     PetscCall(predictMatrixFree(ctx, dt, report, &solved));
     if (solved) PetscFunctionReturn(0);
@@ -287,12 +285,7 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
   PetscCall(PetscLogEventBegin(stepEvents().visc_rows, 0, 0, 0, 0));
   assembleViscousRows(ctx, dt, &rows_, &rhs, &shift);
   PetscCall(PetscLogEventEnd(stepEvents().visc_rows, 0, 0, 0, 0));
-  const RowStats stats = rows_.stats(); // the dominance margin, without reading the matrix again
-  if (matrix_free_eligible) {
-    PetscReal margin;
-    PetscCallMPI(MPI_Allreduce(&stats.min_margin, &margin, 1, MPIU_REAL, MPI_MIN, comm_));
-    matrix_free_ = margin >= matrix_free_margin_;
-  }
+  const RowStats stats = rows_.stats(); // the matrix's norm, without reading it again
   if (same_pattern && A_) {
     // a Picard iteration: the pairs are those of the last call, only the values change
     PetscCall(updateMatrixValues(rows_, A_));

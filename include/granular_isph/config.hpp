@@ -144,9 +144,8 @@ struct Config {
   // 0.05 ~ nu dt/dx^2 = 7 on a 3D lattice; the block Jacobi-CG still paid at a margin of 0.036 on the
   // sloshing tank (docs/performance.md round 5)
   double visc_jacobi_margin = 0.05;
-  // the matrix-free Jacobi sweeps (viscous_jacobi.hpp) take a constant viscosity's system from the step
-  // after one whose matrix had this margin: one sweep then takes two digits off the error
-  // (docs/performance.md session 27)
+  // the matrix-free Jacobi sweeps (viscous_jacobi.hpp) take a constant viscosity's system while its rows
+  // have this margin: one sweep then takes two digits off the error (docs/performance.md session 27)
   double visc_matrix_free_margin = 0.99;
   // the block solve's preconditioner: SSOR by Eisenstat's trick (0.6 of Jacobi's iterations at the same
   // cost an iteration, docs/performance.md session 6) or Jacobi

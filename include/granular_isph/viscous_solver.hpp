@@ -62,8 +62,9 @@ public:
   }
   // Preconditioner reuse (LinearSolver::setReuse) for every component's solver.
   void setReuse(PetscInt max_operators, double growth);
-  // The matrix-free Jacobi solve (viscous_jacobi.hpp) of a constant-viscosity scene whose last viscous
-  // matrix had a dominance margin >= `margin` (0: never); refresh_ghosts gathers velocity_star to the
+  // The matrix-free Jacobi solve (viscous_jacobi.hpp) of a constant-viscosity scene while its rows have
+  // a dominance margin >= `margin` (measured by the sweeps' own pass; the first step below it hands this
+  // step and the rest of the run to the matrix; 0: never); refresh_ghosts gathers velocity_star to the
   // ghosts, between the sweeps. A given -visc_ksp_type or -visc_pc_type keeps the matrix.
   void setMatrixFree(double margin, std::function<PetscErrorCode()> refresh_ghosts) {
     matrix_free_margin_ = margin;
@@ -96,10 +97,8 @@ private:
   Mat coupled_ = nullptr;
   bool coupled_ready_ = false;
   std::vector<double> grad_nu_; // of the last coupled or explicit predict, for the wall forces
+  // the matrix-free rule (setMatrixFree); 0 once a step fell below it: the matrix for the rest of the run
   double matrix_free_margin_ = 0.0;
-  // the last margin measured met the rule; true before the first: the Jacobi build measures the step's
-  // own margin and falls back to the matrix below the rule, so the first step needs no matrix either
-  bool matrix_free_ = true;
   PetscBool user_solver_ = PETSC_FALSE; // -visc_ksp_type or -visc_pc_type given
   std::function<PetscErrorCode()> refresh_ghosts_;
   ViscousJacobiSystem jacobi_;
