@@ -10,38 +10,47 @@ namespace granular_isph {
 namespace {
 // the last part of a row's sweep: out = s / a_ii, r = s - a_ii x_i with s = b_i + sum_j (-a_ij) x_j
 void finishRow(const ViscousJacobiSystem &system, std::size_t k, int dim, const double *s, const double *x_i,
-               double *out, double residual2[3], double rhs2[3]) {
+               double *out, JacobiSweepNorms *norms) {
   for (int d = 0; d < dim; ++d) {
-    const double a_ii = system.diagonal[3 * k + d], r = s[d] - a_ii * x_i[d];
-    out[3 * k + d] = s[d] / a_ii;
-    residual2[d] += r * r;
-    rhs2[d] += system.rhs[3 * k + d] * system.rhs[3 * k + d];
+    const double a_ii = system.diagonal[3 * k + d], r = s[d] - a_ii * x_i[d], x_new = s[d] / a_ii;
+    const double change = x_new - x_i[d];
+    out[3 * k + d] = x_new;
+    norms->residual2[d] += r * r;
+    norms->rhs2[d] += system.rhs[3 * k + d] * system.rhs[3 * k + d];
+    norms->change_max[d] = std::max(norms->change_max[d], std::fabs(change));
+    norms->change2[d] += change * change;
   }
 }
 } // namespace
 
-void buildViscousJacobiSystem(const IsphContext &ctx, double dt, const double *x0,
-                              ViscousJacobiSystem *system, double *out, double residual2[3], double rhs2[3]) {
+void buildViscousJacobiSystem(const IsphContext &ctx, double dt, const double *x0, bool keep_coefficients,
+                              ViscousJacobiSystem *system, double *out, JacobiSweepNorms *norms) {
   const int dim = ctx.config->dim;
-  system->coefficient.resize(ctx.pairs->j.size());
+  if (keep_coefficients)
+    system->coefficient.resize(ctx.pairs->j.size());
+  else
+    system->coefficient.clear(); // (the capacity stays: a later step that keeps them does not fault again)
   system->diagonal.assign(3 * ctx.fluid.size(), 1.0);
   system->rhs.assign(3 * ctx.fluid.size(), 0.0);
   system->min_margin = 1.0;
+  system->off_squared = 0.0;
+  system->off_max = 0.0;
   struct JacobiRows {
     ViscousJacobiSystem *sys;
     const NeighborList *pairs;
     const double *x;
-    double *out, *residual2, *rhs2;
+    double *out;
+    JacobiSweepNorms *norms;
     int dim;
     void row(std::size_t k, std::size_t i, const ViscousEntry *entries, std::size_t count, double diagonal,
              const double *shift, const double *b) {
-      double *coefficient = sys->coefficient.data();
+      double *coefficient = sys->coefficient.empty() ? nullptr : sys->coefficient.data();
       // only the fluid rows' pairs are read, and they are cleared here: no pass over the whole list
-      std::fill(coefficient + pairs->begin(i), coefficient + pairs->end(i), 0.0);
+      if (coefficient) std::fill(coefficient + pairs->begin(i), coefficient + pairs->end(i), 0.0);
       double off = 0.0, s[3] = {0, 0, 0}; // sum_j |a_ij| and sum_j (-a_ij) x_j
       for (std::size_t q = 0; q < count; ++q) {
         const double c = -entries[q].value;
-        coefficient[entries[q].pair] = c;
+        if (coefficient) coefficient[entries[q].pair] = c;
         off += c;
         const double *xj = &x[3 * static_cast<std::size_t>(entries[q].neighbour)];
         s[0] += c * xj[0];
@@ -55,14 +64,16 @@ void buildViscousJacobiSystem(const IsphContext &ctx, double dt, const double *x
         sys->min_margin = std::min(sys->min_margin, a_ii > 0 ? (a_ii - off) / a_ii : -1.0);
         s[d] += b[d];
       }
-      finishRow(*sys, k, dim, s, &x[3 * i], out, residual2, rhs2);
+      sys->off_squared += off * off;
+      sys->off_max = std::max(sys->off_max, off);
+      finishRow(*sys, k, dim, s, &x[3 * i], out, norms);
     }
-  } sink{system, ctx.pairs, x0, out, residual2, rhs2, dim};
+  } sink{system, ctx.pairs, x0, out, norms, dim};
   forEachViscousRow(ctx, dt, sink);
 }
 
 void viscousJacobiSweep(const IsphContext &ctx, const ViscousJacobiSystem &system, const double *x,
-                        double *out, double residual2[3], double rhs2[3]) {
+                        double *out, JacobiSweepNorms *norms) {
   const NeighborList &p = *ctx.pairs;
   const int *neighbour = p.j.data();
   const double *c = system.coefficient.data();
@@ -77,7 +88,7 @@ void viscousJacobiSweep(const IsphContext &ctx, const ViscousJacobiSystem &syste
       s[1] += c[e] * xj[1];
       s[2] += c[e] * xj[2];
     }
-    finishRow(system, k, dim, s, &x[3 * i], out, residual2, rhs2);
+    finishRow(system, k, dim, s, &x[3 * i], out, norms);
   }
 }
 

@@ -80,9 +80,6 @@ PetscErrorCode ViscousSolver::predictMatrixFree(const IsphContext &ctx, double d
   const double *v = ctx.store->real(ctx.f->velocity);
   const std::size_t n = ctx.fluid.size();
   sweep_out_.resize(3 * n);
-  // |b - A x|^2 and |b|^2 per component, then |x_ref|^2 (x_ref = v^n plus the speed gravity gives in one
-  // step: the solve's floor is the matrix path's, rtol V |x_ref|, LinearSolver::solve) and the margin
-  double sums[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
   // the first sweep starts from the matrix path's guess (initialGuess), v^n + dt times the particle's
   // last viscous rate, on the ghosts too (the halo copies both)
   const double *x0 = v;
@@ -91,23 +88,43 @@ PetscErrorCode ViscousSolver::predictMatrixFree(const IsphContext &ctx, double d
     for (std::size_t q = 0; q < guess_.size(); ++q) guess_[q] = v[q] + dt * ctx.viscous_rate[q];
     x0 = guess_.data();
   }
-  buildViscousJacobiSystem(ctx, dt, x0, &jacobi_, sweep_out_.data(), sums, sums + 3);
+  JacobiSweepNorms norms;
+  // the coefficients are kept for further sweeps unless the last step needed none: one write a pair
+  buildViscousJacobiSystem(ctx, dt, x0, last_sweeps_ != 1, &jacobi_, sweep_out_.data(), &norms);
+  // summed: the sweep's |b - A x|^2, |b|^2 and |x' - x|^2 per component, |x_ref|^2 (x_ref = v^n plus
+  // the speed gravity gives in one step: the solve's floor is the matrix path's, rtol V |x_ref|,
+  // LinearSolver::solve) and sum_i off_i^2; the largest: -margin (the smallest margin), off_i and the
+  // changes |x' - x| per component
   const double vref = ctx.config->gravityMagnitude() * dt;
+  double sums[13] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, jacobi_.off_squared};
   for (std::size_t i : ctx.fluid)
-    for (int d = 0; d < dim; ++d) sums[6 + d] += (x0[3 * i + d] + vref) * (x0[3 * i + d] + vref);
-  sums[9] = -jacobi_.min_margin; // the largest of -margin is the smallest margin
+    for (int d = 0; d < dim; ++d) sums[9 + d] += (x0[3 * i + d] + vref) * (x0[3 * i + d] + vref);
+  double largest[5] = {-jacobi_.min_margin, jacobi_.off_max, 0, 0, 0};
+  // count: the leading sums to reduce (a later sweep's first 9; the others do not change)
+  const auto reduceSweep = [&](int count) -> PetscErrorCode {
+    PetscFunctionBeginUser;
+    for (int d = 0; d < 3; ++d) {
+      sums[d] = norms.residual2[d];
+      sums[3 + d] = norms.rhs2[d];
+      sums[6 + d] = norms.change2[d];
+      largest[2 + d] = norms.change_max[d];
+    }
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, sums, count, MPI_DOUBLE, MPI_SUM, comm_));
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, largest, 5, MPI_DOUBLE, MPI_MAX, comm_));
+    PetscFunctionReturn(0);
+  };
+  PetscCall(reduceSweep(13));
+  const double margin = -largest[0], off_norm = std::sqrt(sums[12]), off_max = largest[1];
   PetscReal rtol;
   PetscCall(KSPGetTolerances(solver_.ksp(), &rtol, nullptr, nullptr, nullptr));
-  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, sums, 9, MPI_DOUBLE, MPI_SUM, comm_));
-  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, sums + 9, 1, MPI_DOUBLE, MPI_MAX, comm_));
-  const double margin = -sums[9];
   PetscReal floor[3] = {0, 0, 0};
   for (int d = 0; d < dim; ++d)
-    PetscCall(solver_.residualFloor(std::sqrt(sums[6 + d]), ctx.volume, &floor[d]));
+    PetscCall(solver_.residualFloor(std::sqrt(sums[9 + d]), ctx.volume, &floor[d]));
   // Two digits a sweep at the rule's default (0.99) meet rtol 1e-8 in 4-5 sweeps; a lower rule takes
   // more, and past this count the matrix path is the better solver.
   const int max_sweeps = 50;
   bool converged = false;
+  double residual = 0.0;
   int sweep = 1;
   for (; margin >= matrix_free_margin_; ++sweep) {
     PetscCheck(
@@ -117,15 +134,31 @@ PetscErrorCode ViscousSolver::predictMatrixFree(const IsphContext &ctx, double d
         ctx.step, sweep);
     for (std::size_t k = 0; k < n; ++k)
       for (int d = 0; d < dim; ++d) vs[3 * ctx.fluid[k] + d] = sweep_out_[3 * k + d];
-    // the residual is that of the iterate the sweep started from; the one it returns is closer still
+    // the iterate returned is the sweep's. Converged: the residual of the iterate the sweep started from
+    // (measured; the returned one is closer still) or the bound on the returned one's
+    // (JacobiSweepNorms) meets the matrix path's test; the bound often saves a sweep
     converged = true;
-    for (int d = 0; d < dim; ++d)
-      converged = converged && std::sqrt(sums[d]) <= std::max(rtol * std::sqrt(sums[3 + d]), floor[d]);
+    residual = 0.0;
+    for (int d = 0; d < dim; ++d) {
+      const double bound = std::min(largest[2 + d] * off_norm, off_max * std::sqrt(sums[6 + d]));
+      const double r = std::min(std::sqrt(sums[d]), bound);
+      residual = std::max(residual, r);
+      converged = converged && r <= std::max(rtol * std::sqrt(sums[3 + d]), floor[d]);
+    }
     if (converged || sweep == max_sweeps) break;
     PetscCall(refresh_ghosts_());
-    for (int q = 0; q < 6; ++q) sums[q] = 0.0;
-    viscousJacobiSweep(ctx, jacobi_, vs, sweep_out_.data(), sums, sums + 3);
-    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, sums, 6, MPI_DOUBLE, MPI_SUM, comm_));
+    norms = JacobiSweepNorms{};
+    if (jacobi_.coefficient.empty()) {
+      // the build kept no coefficients: the rows again, keeping them, with the sweep from the iterate;
+      // their wall terms lag v^n (velocity_star of the row itself) as the first build's did
+      guess_.assign(vs, vs + 3 * ctx.store->numLocal());
+      for (std::size_t i : ctx.fluid)
+        for (int d = 0; d < 3; ++d) vs[3 * i + d] = v[3 * i + d];
+      buildViscousJacobiSystem(ctx, dt, guess_.data(), true, &jacobi_, sweep_out_.data(), &norms);
+    } else {
+      viscousJacobiSweep(ctx, jacobi_, vs, sweep_out_.data(), &norms);
+    }
+    PetscCall(reduceSweep(9));
   }
   PetscCall(PetscLogEventEnd(stepEvents().visc_jacobi, 0, 0, 0, 0));
   if (!converged) {
@@ -142,9 +175,10 @@ PetscErrorCode ViscousSolver::predictMatrixFree(const IsphContext &ctx, double d
     PetscFunctionReturn(0);
   }
   *solved = true;
+  last_sweeps_ = sweep;
   report->matrix_free = true;
   report->iterations = static_cast<PetscInt>(dim * sweep);
-  report->residual = std::sqrt(std::max({sums[0], sums[1], sums[2]}));
+  report->residual = residual;
   // the matrix path's preconditioners belong to an older operator now
   discardPreconditioners();
   PetscFunctionReturn(0);

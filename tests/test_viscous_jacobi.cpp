@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <map>
 
 using namespace granular_isph;
@@ -63,13 +64,28 @@ TEST_P(ViscousJacobi, SweepIsTheAssembledSystem) {
   ASSERT_EQ(assembleMatrix(PETSC_COMM_WORLD, &rows, &A), 0);
   ViscousJacobiSystem system;
   std::vector<double> fused(3 * ctx.fluid.size()), plain(3 * ctx.fluid.size());
-  double r_fused[3] = {0, 0, 0}, b_fused[3] = {0, 0, 0}, r_plain[3] = {0, 0, 0}, b_plain[3] = {0, 0, 0};
-  buildViscousJacobiSystem(ctx, c.dt, x.data(), &system, fused.data(), r_fused, b_fused);
-  viscousJacobiSweep(ctx, system, x.data(), plain.data(), r_plain, b_plain);
+  JacobiSweepNorms n_fused, n_plain;
+  buildViscousJacobiSystem(ctx, c.dt, x.data(), true, &system, fused.data(), &n_fused);
+  viscousJacobiSweep(ctx, system, x.data(), plain.data(), &n_plain);
   double worst_iterate = 0.0;
   for (std::size_t q = 0; q < fused.size(); ++q)
     worst_iterate = std::max(worst_iterate, std::fabs(fused[q] - plain[q]));
   EXPECT_LE(worst_iterate, 1e-14);
+  // a build that keeps no coefficients makes the same sweep, bit for bit
+  {
+    ViscousJacobiSystem lean;
+    JacobiSweepNorms n_lean;
+    std::vector<double> out(3 * ctx.fluid.size());
+    buildViscousJacobiSystem(ctx, c.dt, x.data(), false, &lean, out.data(), &n_lean);
+    EXPECT_TRUE(lean.coefficient.empty());
+    EXPECT_EQ(out, fused);
+    EXPECT_EQ(lean.diagonal, system.diagonal);
+    EXPECT_EQ(lean.off_squared, system.off_squared);
+    for (int d = 0; d < 3; ++d) {
+      EXPECT_EQ(n_lean.residual2[d], n_fused.residual2[d]);
+      EXPECT_EQ(n_lean.change2[d], n_fused.change2[d]);
+    }
+  }
   Vec xv, bv, rv;
   ASSERT_EQ(MatCreateVecs(A, &xv, &bv), 0);
   ASSERT_EQ(VecDuplicate(xv, &rv), 0);
@@ -96,7 +112,7 @@ TEST_P(ViscousJacobi, SweepIsTheAssembledSystem) {
     PetscReal r_norm, b_norm;
     ASSERT_EQ(VecNorm(rv, NORM_2, &r_norm), 0);
     ASSERT_EQ(VecNorm(bv, NORM_2, &b_norm), 0);
-    double sums[4] = {r_fused[d], b_fused[d], r_plain[d], b_plain[d]};
+    double sums[4] = {n_fused.residual2[d], n_fused.rhs2[d], n_plain.residual2[d], n_plain.rhs2[d]};
     MPI_Allreduce(MPI_IN_PLACE, sums, 4, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
     // (b is 0 for the components gravity does not act on: the scale is |b| + |r|)
     const double scale = b_norm + r_norm;
@@ -107,6 +123,33 @@ TEST_P(ViscousJacobi, SweepIsTheAssembledSystem) {
     EXPECT_GT(r_norm, 0.0);
     ASSERT_EQ(MatDestroy(&Ad), 0);
   }
+  // The bound on the residual of the iterate the sweep returns (JacobiSweepNorms): a sweep from that
+  // iterate (its ghosts from their owners) measures the residual, which must not exceed the bound; the
+  // bound must also be close enough to be of use.
+  double *vs = s.store().real(s.fields().velocity_star);
+  for (std::size_t k = 0; k < ctx.fluid.size(); ++k)
+    for (int d = 0; d < 3; ++d) vs[3 * ctx.fluid[k] + d] = fused[3 * k + d];
+  ASSERT_EQ(s.halo().gatherReal(&s.store(), s.fields().velocity_star), 0);
+  JacobiSweepNorms n_next;
+  std::vector<double> next(3 * ctx.fluid.size());
+  viscousJacobiSweep(ctx, system, vs, next.data(), &n_next);
+  double off_squared = system.off_squared, off_max = system.off_max;
+  MPI_Allreduce(MPI_IN_PLACE, &off_squared, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
+  MPI_Allreduce(MPI_IN_PLACE, &off_max, 1, MPI_DOUBLE, MPI_MAX, PETSC_COMM_WORLD);
+  MPI_Allreduce(MPI_IN_PLACE, n_next.residual2, 3, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
+  MPI_Allreduce(MPI_IN_PLACE, n_fused.change2, 3, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
+  MPI_Allreduce(MPI_IN_PLACE, n_fused.change_max, 3, MPI_DOUBLE, MPI_MAX, PETSC_COMM_WORLD);
+  for (int d = 0; d < dim; ++d) {
+    const double residual = std::sqrt(n_next.residual2[d]);
+    const double by_max_change = n_fused.change_max[d] * std::sqrt(off_squared);
+    const double by_norm = off_max * std::sqrt(n_fused.change2[d]);
+    EXPECT_LE(residual, by_max_change) << "component " << d;
+    EXPECT_LE(residual, by_norm) << "component " << d;
+    EXPECT_GE(residual, 0.05 * std::min(by_max_change, by_norm)) << "component " << d;
+    std::printf(
+        "component %d: residual of the returned iterate %.3e, bounds %.3e (max change), %.3e (norm)\n", d,
+        residual, by_max_change, by_norm);
+  }
   double local_margin = system.min_margin, global_margin = 0.0, assembled_margin = 0.0;
   MPI_Allreduce(&local_margin, &global_margin, 1, MPI_DOUBLE, MPI_MIN, PETSC_COMM_WORLD);
   MPI_Allreduce(&margin, &assembled_margin, 1, MPI_DOUBLE, MPI_MIN, PETSC_COMM_WORLD);
@@ -116,12 +159,19 @@ TEST_P(ViscousJacobi, SweepIsTheAssembledSystem) {
 }
 
 // The channel at nu dt / dx^2 = 1e-4 (margin about 0.999): from the first step on the predictor runs
-// matrix-free (the Jacobi build measures the margin; no matrix is ever built), and after 5 steps the
-// velocities equal those of the matrix path (-visc_matrix_free_margin 0) to the solvers' tolerance.
+// matrix-free (the Jacobi build measures the margin; no matrix is ever built), and its velocities equal
+// those of the matrix path (-visc_matrix_free_margin 0) to the solvers' tolerance. Both paths stop at
+// |b - A x| <= rtol |b| (rtol 1e-6, |b| ~ |v|, 2-norms over the fluid), so a step's velocities may
+// differ by up to about rtol |v| in the 2-norm, and by as much at a single particle: over n steps the
+// bound is n rtol |v|. From step 2 a sweep stops by the bound on its result's residual, so step k + 1
+// after a one-sweep step k builds its rows without keeping their coefficients; the velocity is disturbed
+// before step 6 (both runs alike) so that a step after one such needs another sweep and builds the rows
+// again for it (asserted: that path is taken).
 TEST_P(ViscousJacobi, WaterLikeChannelFollowsTheMatrixPath) {
   const int dim = GetParam();
+  const int steps = 7;
   std::map<std::int64_t, std::array<double, 3>> velocity[2];
-  double vmax = 0.0;
+  double vmax = 0.0, vnorm2 = 0.0;
   for (int run = 0; run < 2; ++run) {
     Config c = wallChannel(dim, "jacobi_channel");
     c.dt = 0.01;
@@ -129,22 +179,36 @@ TEST_P(ViscousJacobi, WaterLikeChannelFollowsTheMatrixPath) {
     c.visc_matrix_free_margin = run == 0 ? 0.0 : 0.99;
     Simulation s(PETSC_COMM_WORLD, c);
     ASSERT_EQ(s.setUp(), 0);
-    for (int step = 1; step <= 5; ++step) {
+    int rebuilt = 0, last_sweeps = 0;
+    for (int step = 1; step <= steps; ++step) {
+      if (step == 6) {
+        const std::int64_t *id = s.store().integer(s.fields().id), *kind = s.store().integer(s.fields().kind);
+        double *v = s.store().real(s.fields().velocity);
+        for (std::size_t i = 0; i < s.store().numOwned(); ++i)
+          if (kind[i] == kFluid) v[3 * i] += 0.01 * std::sin(0.37 * static_cast<double>(id[i]));
+      }
       ASSERT_EQ(s.step(), 0);
       EXPECT_EQ(s.lastViscousReport().matrix_free, run == 1) << "step " << step;
       EXPECT_EQ(s.viscousSolver().matrix() == nullptr, run == 1) << "step " << step;
       if (run == 1) {
-        // every sweep is one iteration of each component; one sweep alone would not be checked
-        EXPECT_GE(s.lastViscousReport().iterations, 2 * dim);
-        EXPECT_LE(s.lastViscousReport().iterations, 4 * dim);
+        // every sweep is one iteration of each component
+        const int sweeps = static_cast<int>(s.lastViscousReport().iterations) / dim;
+        EXPECT_GE(sweeps, 1);
+        EXPECT_LE(sweeps, 4);
+        if (step > 1) EXPECT_TRUE(step == 6 || step == 7 || sweeps == 1) << "step " << step;
+        if (last_sweeps == 1 && sweeps > 1) ++rebuilt;
+        last_sweeps = sweeps;
       }
     }
+    if (run == 1) EXPECT_GE(rebuilt, 1) << "no step built its rows again";
     const std::int64_t *id = s.store().integer(s.fields().id), *kind = s.store().integer(s.fields().kind);
     const double *v = s.store().real(s.fields().velocity);
     for (std::size_t i = 0; i < s.store().numOwned(); ++i)
       if (kind[i] == kFluid) {
         velocity[run][id[i]] = {v[3 * i], v[3 * i + 1], v[3 * i + 2]};
         vmax = std::max(vmax, std::fabs(v[3 * i]));
+        if (run == 0)
+          vnorm2 += v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2];
       }
   }
   double worst = 0.0;
@@ -153,16 +217,18 @@ TEST_P(ViscousJacobi, WaterLikeChannelFollowsTheMatrixPath) {
     for (int d = 0; d < 3; ++d) worst = std::max(worst, std::fabs(u[d] - velocity[1].at(k)[d]));
   MPI_Allreduce(MPI_IN_PLACE, &worst, 1, MPI_DOUBLE, MPI_MAX, PETSC_COMM_WORLD);
   MPI_Allreduce(MPI_IN_PLACE, &vmax, 1, MPI_DOUBLE, MPI_MAX, PETSC_COMM_WORLD);
-  // 5 steps of 1 m/s2: |v| ~ 0.05 m/s; the viscous solves meet rtol 1e-6 relative to |b| ~ |v|
-  EXPECT_GT(vmax, 0.04);
-  EXPECT_LE(worst, 1e-6 * vmax);
+  MPI_Allreduce(MPI_IN_PLACE, &vnorm2, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
+  // 7 steps of 1 m/s2: |v| ~ 0.07 m/s
+  EXPECT_GT(vmax, 0.06);
+  const double bound = steps * 1e-6 * std::sqrt(vnorm2);
+  EXPECT_LE(worst, bound);
   int rank;
   MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
   if (rank == 0)
     std::printf(
-        "measured: %dD channel, matrix-free against matrix viscous path after 5 steps: max |dv| = %.2e "
-        "(max |v| %.3g m/s)\n",
-        dim, worst, vmax);
+        "measured: %dD channel, matrix-free against matrix viscous path after %d steps: max |dv| = %.2e "
+        "(bound n rtol |v|_2 = %.2e; max |v| %.3g m/s)\n",
+        dim, steps, worst, bound, vmax);
 }
 
 // The channel at nu dt / dx^2 = 1 (margin far below the rule): the first step's Jacobi build measures

@@ -14,21 +14,38 @@
 namespace granular_isph {
 
 struct ViscousJacobiSystem {
-  std::vector<double> coefficient; // per pair: -a_ij >= 0 of a fluid row's fluid neighbour, else 0
+  std::vector<double> coefficient; // per pair: -a_ij >= 0 of a fluid row's fluid neighbour, else 0;
+                                   // empty when the build was told not to keep them
   std::vector<double> diagonal;    // 3 per row: component d's a_ii
   std::vector<double> rhs;         // 3 per row
   double min_margin = 1.0;         // of this rank's rows, over the components
+  double off_squared = 0.0;        // sum over this rank's rows of off_i^2, off_i = sum_j |a_ij|
+  double off_max = 0.0;            // the largest off_i of this rank's rows
+};
+
+// What a sweep from x to x' measures over this rank's rows, component by component: |b - A x|^2 (exact),
+// |b|^2, and of the change c = x' - x, max_i |c_i| and sum_i c_i^2. They bound the residual of the
+// iterate the sweep returns: row by row b - A x' = (A - D)(x - x') = -(A - D) c, so over all ranks
+//   |b - A x'| <= max |c| sqrt(sum off_i^2)   (|((A - D) c)_i| <= off_i max |c|), and
+//   |b - A x'| <= max off_i |c|               (|A - D|_2 <= |A - D|_inf = max off_i: A - D is symmetric,
+//                                              a_ij = a_ji for a constant viscosity, the path's condition).
+struct JacobiSweepNorms {
+  double residual2[3] = {0, 0, 0};
+  double rhs2[3] = {0, 0, 0};
+  double change_max[3] = {0, 0, 0};
+  double change2[3] = {0, 0, 0};
 };
 
 // The rows of eq. (8) for the owned fluid particles (ctx.fluid), component by component, and in the
-// same pass the first sweep from x0 (as viscousJacobiSweep).
-void buildViscousJacobiSystem(const IsphContext &ctx, double dt, const double *x0,
-                              ViscousJacobiSystem *system, double *out, double residual2[3], double rhs2[3]);
+// same pass the first sweep from x0 (as viscousJacobiSweep). keep_coefficients: whether to keep the
+// coefficients a further viscousJacobiSweep reads (one write per pair; a solve that stops after this
+// sweep does not need them).
+void buildViscousJacobiSystem(const IsphContext &ctx, double dt, const double *x0, bool keep_coefficients,
+                              ViscousJacobiSystem *system, double *out, JacobiSweepNorms *norms);
 
 // One sweep: out (3 per row) = D^-1 (b - (A - D) x), x: 3 per local particle (ghosts: their owners'
-// values). Adds the squares of b - A x to residual2[d] and those of b to rhs2[d], component by
-// component, over this rank's rows.
+// values). Adds this rank's rows to norms (which the caller zeroes).
 void viscousJacobiSweep(const IsphContext &ctx, const ViscousJacobiSystem &system, const double *x,
-                        double *out, double residual2[3], double rhs2[3]);
+                        double *out, JacobiSweepNorms *norms);
 
 } // namespace granular_isph
