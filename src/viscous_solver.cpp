@@ -89,8 +89,11 @@ PetscErrorCode ViscousSolver::predictMatrixFree(const IsphContext &ctx, double d
     x0 = guess_.data();
   }
   JacobiSweepNorms norms;
-  // the coefficients are kept for further sweeps unless the last step needed none: one write a pair
-  buildViscousJacobiSystem(ctx, dt, x0, last_sweeps_ != 1, &jacobi_, sweep_out_.data(), &norms);
+  // A sweep without kept coefficients builds the rows again (about 3 times a sweep that reads them);
+  // keeping them costs one write a pair and their memory (160 MB at 400k particles, faulted in at the
+  // first step that keeps them). Water needs one sweep a step, two at the first: kept from a step's
+  // third sweep on, and from its first when the last step needed three or more.
+  buildViscousJacobiSystem(ctx, dt, x0, last_sweeps_ >= 3, &jacobi_, sweep_out_.data(), &norms);
   // summed: the sweep's |b - A x|^2, |b|^2 and |x' - x|^2 per component, |x_ref|^2 (x_ref = v^n plus
   // the speed gravity gives in one step: the solve's floor is the matrix path's, rtol V |x_ref|,
   // LinearSolver::solve) and sum_i off_i^2; the largest: -margin (the smallest margin), off_i and the
@@ -125,7 +128,7 @@ PetscErrorCode ViscousSolver::predictMatrixFree(const IsphContext &ctx, double d
   const int max_sweeps = 50;
   bool converged = false;
   double residual = 0.0;
-  int sweep = 1;
+  int sweep = 1, row_builds = 1;
   for (; margin >= matrix_free_margin_; ++sweep) {
     PetscCheck(
         std::isfinite(sums[0] + sums[1] + sums[2]), comm_, kSolveFailed,
@@ -149,12 +152,13 @@ PetscErrorCode ViscousSolver::predictMatrixFree(const IsphContext &ctx, double d
     PetscCall(refresh_ghosts_());
     norms = JacobiSweepNorms{};
     if (jacobi_.coefficient.empty()) {
-      // the build kept no coefficients: the rows again, keeping them, with the sweep from the iterate;
-      // their wall terms lag v^n (velocity_star of the row itself) as the first build's did
+      // no coefficients kept: the rows again, with the sweep from the iterate; their wall terms lag
+      // v^n (velocity_star of the row itself) as the first build's did
       guess_.assign(vs, vs + 3 * ctx.store->numLocal());
       for (std::size_t i : ctx.fluid)
         for (int d = 0; d < 3; ++d) vs[3 * i + d] = v[3 * i + d];
-      buildViscousJacobiSystem(ctx, dt, guess_.data(), true, &jacobi_, sweep_out_.data(), &norms);
+      buildViscousJacobiSystem(ctx, dt, guess_.data(), sweep + 1 >= 3, &jacobi_, sweep_out_.data(), &norms);
+      ++row_builds;
     } else {
       viscousJacobiSweep(ctx, jacobi_, vs, sweep_out_.data(), &norms);
     }
@@ -177,6 +181,7 @@ PetscErrorCode ViscousSolver::predictMatrixFree(const IsphContext &ctx, double d
   *solved = true;
   last_sweeps_ = sweep;
   report->matrix_free = true;
+  report->row_builds = row_builds;
   report->iterations = static_cast<PetscInt>(dim * sweep);
   report->residual = residual;
   // the matrix path's preconditioners belong to an older operator now

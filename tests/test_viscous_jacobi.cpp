@@ -161,74 +161,90 @@ TEST_P(ViscousJacobi, SweepIsTheAssembledSystem) {
 // The channel at nu dt / dx^2 = 1e-4 (margin about 0.999): from the first step on the predictor runs
 // matrix-free (the Jacobi build measures the margin; no matrix is ever built), and its velocities equal
 // those of the matrix path (-visc_matrix_free_margin 0) to the solvers' tolerance. Both paths stop at
-// |b - A x| <= rtol |b| (rtol 1e-6, |b| ~ |v|, 2-norms over the fluid), so a step's velocities may
-// differ by up to about rtol |v| in the 2-norm, and by as much at a single particle: over n steps the
-// bound is n rtol |v|. From step 2 a sweep stops by the bound on its result's residual, so step k + 1
-// after a one-sweep step k builds its rows without keeping their coefficients; the velocity is disturbed
-// before step 6 (both runs alike) so that a step after one such needs another sweep and builds the rows
-// again for it (asserted: that path is taken).
+// |b - A x| <= rtol |b| (|b| ~ |v|, 2-norms over the fluid), so a step's velocities may differ by up to
+// about rtol |v| in the 2-norm, and by as much at a single particle: over n steps n rtol |v|, with rtol
+// the larger of the two systems' (the pressure solve's 1e-8 carries the difference on). Run at the
+// Newtonian default (1e-6), the sweep stops by the bound on its result's residual from step 2 on, and
+// the velocity is disturbed before step 6 (both runs alike) so that a step after a one-sweep step needs
+// another sweep and builds the rows again for it; run at 1e-10 the steps need 2-3 sweeps, so the rows'
+// coefficients are kept from the third sweep of step 1 and then read by later steps. Each path is
+// asserted taken.
 TEST_P(ViscousJacobi, WaterLikeChannelFollowsTheMatrixPath) {
   const int dim = GetParam();
   const int steps = 7;
-  std::map<std::int64_t, std::array<double, 3>> velocity[2];
-  double vmax = 0.0, vnorm2 = 0.0;
-  for (int run = 0; run < 2; ++run) {
-    Config c = wallChannel(dim, "jacobi_channel");
-    c.dt = 0.01;
-    c.nu = 1e-4 * c.dx * c.dx / c.dt;
-    c.visc_matrix_free_margin = run == 0 ? 0.0 : 0.99;
-    Simulation s(PETSC_COMM_WORLD, c);
-    ASSERT_EQ(s.setUp(), 0);
-    int rebuilt = 0, last_sweeps = 0;
-    for (int step = 1; step <= steps; ++step) {
-      if (step == 6) {
-        const std::int64_t *id = s.store().integer(s.fields().id), *kind = s.store().integer(s.fields().kind);
-        double *v = s.store().real(s.fields().velocity);
-        for (std::size_t i = 0; i < s.store().numOwned(); ++i)
-          if (kind[i] == kFluid) v[3 * i] += 0.01 * std::sin(0.37 * static_cast<double>(id[i]));
+  for (const double rtol : {1e-6, 1e-10}) {
+    char value[32];
+    std::snprintf(value, sizeof value, "%g", rtol);
+    ASSERT_EQ(PetscOptionsSetValue(nullptr, "-visc_ksp_rtol", value), 0);
+    std::map<std::int64_t, std::array<double, 3>> velocity[2];
+    double vmax = 0.0, vnorm2 = 0.0;
+    int rebuilt = 0, read_kept = 0, most_sweeps = 0;
+    for (int run = 0; run < 2; ++run) {
+      Config c = wallChannel(dim, "jacobi_channel");
+      c.dt = 0.01;
+      c.nu = 1e-4 * c.dx * c.dx / c.dt;
+      c.visc_matrix_free_margin = run == 0 ? 0.0 : 0.99;
+      Simulation s(PETSC_COMM_WORLD, c);
+      ASSERT_EQ(s.setUp(), 0);
+      int last_sweeps = 0;
+      for (int step = 1; step <= steps; ++step) {
+        if (step == 6) {
+          const std::int64_t *id = s.store().integer(s.fields().id),
+                             *kind = s.store().integer(s.fields().kind);
+          double *v = s.store().real(s.fields().velocity);
+          for (std::size_t i = 0; i < s.store().numOwned(); ++i)
+            if (kind[i] == kFluid) v[3 * i] += 0.01 * std::sin(0.37 * static_cast<double>(id[i]));
+        }
+        ASSERT_EQ(s.step(), 0);
+        EXPECT_EQ(s.lastViscousReport().matrix_free, run == 1) << "step " << step;
+        EXPECT_EQ(s.viscousSolver().matrix() == nullptr, run == 1) << "step " << step;
+        if (run == 1) {
+          // every sweep is one iteration of each component
+          const int sweeps = static_cast<int>(s.lastViscousReport().iterations) / dim;
+          EXPECT_GE(sweeps, 1);
+          EXPECT_LE(sweeps, 5);
+          const int builds = s.lastViscousReport().row_builds;
+          // the rule (viscous_solver.cpp): the coefficients are kept from a step's third sweep on, and
+          // from its first when the last step needed three or more
+          EXPECT_EQ(builds, last_sweeps >= 3 ? 1 : std::min(sweeps, 3)) << "step " << step;
+          if (builds > 1) ++rebuilt;
+          if (sweeps > builds) ++read_kept;
+          most_sweeps = std::max(most_sweeps, sweeps);
+          last_sweeps = sweeps;
+        }
       }
-      ASSERT_EQ(s.step(), 0);
-      EXPECT_EQ(s.lastViscousReport().matrix_free, run == 1) << "step " << step;
-      EXPECT_EQ(s.viscousSolver().matrix() == nullptr, run == 1) << "step " << step;
-      if (run == 1) {
-        // every sweep is one iteration of each component
-        const int sweeps = static_cast<int>(s.lastViscousReport().iterations) / dim;
-        EXPECT_GE(sweeps, 1);
-        EXPECT_LE(sweeps, 4);
-        if (step > 1) EXPECT_TRUE(step == 6 || step == 7 || sweeps == 1) << "step " << step;
-        if (last_sweeps == 1 && sweeps > 1) ++rebuilt;
-        last_sweeps = sweeps;
-      }
+      const std::int64_t *id = s.store().integer(s.fields().id), *kind = s.store().integer(s.fields().kind);
+      const double *v = s.store().real(s.fields().velocity);
+      for (std::size_t i = 0; i < s.store().numOwned(); ++i)
+        if (kind[i] == kFluid) {
+          velocity[run][id[i]] = {v[3 * i], v[3 * i + 1], v[3 * i + 2]};
+          vmax = std::max(vmax, std::fabs(v[3 * i]));
+          if (run == 0)
+            vnorm2 += v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2];
+        }
     }
-    if (run == 1) EXPECT_GE(rebuilt, 1) << "no step built its rows again";
-    const std::int64_t *id = s.store().integer(s.fields().id), *kind = s.store().integer(s.fields().kind);
-    const double *v = s.store().real(s.fields().velocity);
-    for (std::size_t i = 0; i < s.store().numOwned(); ++i)
-      if (kind[i] == kFluid) {
-        velocity[run][id[i]] = {v[3 * i], v[3 * i + 1], v[3 * i + 2]};
-        vmax = std::max(vmax, std::fabs(v[3 * i]));
-        if (run == 0)
-          vnorm2 += v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2];
-      }
+    ASSERT_EQ(PetscOptionsClearValue(nullptr, "-visc_ksp_rtol"), 0);
+    EXPECT_GE(rebuilt, 1) << "no step built its rows again";
+    if (rtol < 1e-8) EXPECT_GE(read_kept, 1) << "no sweep read kept coefficients";
+    double worst = 0.0;
+    ASSERT_EQ(velocity[0].size(), velocity[1].size());
+    for (const auto &[k, u] : velocity[0])
+      for (int d = 0; d < 3; ++d) worst = std::max(worst, std::fabs(u[d] - velocity[1].at(k)[d]));
+    MPI_Allreduce(MPI_IN_PLACE, &worst, 1, MPI_DOUBLE, MPI_MAX, PETSC_COMM_WORLD);
+    MPI_Allreduce(MPI_IN_PLACE, &vmax, 1, MPI_DOUBLE, MPI_MAX, PETSC_COMM_WORLD);
+    MPI_Allreduce(MPI_IN_PLACE, &vnorm2, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
+    // 7 steps of 1 m/s2: |v| ~ 0.07 m/s
+    EXPECT_GT(vmax, 0.06);
+    const double bound = steps * std::max(rtol, 1e-8) * std::sqrt(vnorm2);
+    EXPECT_LE(worst, bound);
+    int rank;
+    MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
+    if (rank == 0)
+      std::printf(
+          "measured: %dD channel, visc rtol %g, matrix-free against matrix viscous path after %d steps: "
+          "max |dv| = %.2e (bound n rtol |v|_2 = %.2e; max |v| %.3g m/s; at most %d sweeps a step)\n",
+          dim, rtol, steps, worst, bound, vmax, most_sweeps);
   }
-  double worst = 0.0;
-  ASSERT_EQ(velocity[0].size(), velocity[1].size());
-  for (const auto &[k, u] : velocity[0])
-    for (int d = 0; d < 3; ++d) worst = std::max(worst, std::fabs(u[d] - velocity[1].at(k)[d]));
-  MPI_Allreduce(MPI_IN_PLACE, &worst, 1, MPI_DOUBLE, MPI_MAX, PETSC_COMM_WORLD);
-  MPI_Allreduce(MPI_IN_PLACE, &vmax, 1, MPI_DOUBLE, MPI_MAX, PETSC_COMM_WORLD);
-  MPI_Allreduce(MPI_IN_PLACE, &vnorm2, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
-  // 7 steps of 1 m/s2: |v| ~ 0.07 m/s
-  EXPECT_GT(vmax, 0.06);
-  const double bound = steps * 1e-6 * std::sqrt(vnorm2);
-  EXPECT_LE(worst, bound);
-  int rank;
-  MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
-  if (rank == 0)
-    std::printf(
-        "measured: %dD channel, matrix-free against matrix viscous path after %d steps: max |dv| = %.2e "
-        "(bound n rtol |v|_2 = %.2e; max |v| %.3g m/s)\n",
-        dim, steps, worst, bound, vmax);
 }
 
 // The channel at nu dt / dx^2 = 1 (margin far below the rule): the first step's Jacobi build measures

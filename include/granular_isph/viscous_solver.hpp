@@ -36,6 +36,7 @@ struct ViscousReport {
   // Picard iterate can get below
   bool guess_accepted = false;
   bool matrix_free = false; // solved by the matrix-free Jacobi sweeps (iterations: sweeps x dim)
+  int row_builds = 0;       // matrix-free: the sweeps that built the rows (the others read kept ones)
 };
 
 class ViscousSolver {
