@@ -483,6 +483,13 @@ PetscErrorCode LinearSolver::setUp(MPI_Comm comm, const std::string &prefix, KSP
   PetscFunctionReturn(0);
 }
 
+PetscErrorCode LinearSolver::releaseOperator() {
+  PetscFunctionBeginUser;
+  PetscCall(KSPSetOperators(ksp_, nullptr, nullptr));
+  op_ = nullptr;
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode LinearSolver::setOperator(Mat A, bool constant_null_space,
                                          const std::vector<PetscInt> *rows_before, const RowStats *stats) {
   PetscFunctionBeginUser;

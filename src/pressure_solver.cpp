@@ -165,10 +165,13 @@ PetscErrorCode PressureSolver::solve(const IsphContext &ctx, double dt, PetscInt
   // do; leaving it out keeps the singular pure-Neumann matrix symmetric, so removing the constant from
   // the right-hand side makes it consistent.
   const bool consistent = ctx.config->ppe_laplacian == PpeLaplacian::Consistent && surface_total > 0;
+  // the last step's matrix goes first: the new rows then reuse its memory (the first step faulted in
+  // a second matrix's worth, 190 MB at 400k particles, while the set-up's was still held)
+  PetscCall(solver_.releaseOperator());
+  if (A_) PetscCall(MatDestroy(&A_));
   PetscCall(PetscLogEventBegin(stepEvents().ppe_rows, 0, 0, 0, 0));
   assemblePressureRows(ctx, dt, consistent, &rows_, &rhs);
   PetscCall(PetscLogEventEnd(stepEvents().ppe_rows, 0, 0, 0, 0));
-  if (A_) PetscCall(MatDestroy(&A_));
   const RowStats stats = rows_.stats(); // the matrix's norm, without reading it again
   PetscCall(assembleMatrix(comm_, &rows_, &A_));
   // Without a free surface the matrix is symmetric and singular: CG handles the consistent singular
