@@ -321,15 +321,20 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
     if (solved) PetscFunctionReturn(0);
   }
   std::vector<double> rhs, shift;
+  const bool new_pattern = !(same_pattern && A_);
+  if (new_pattern) {
+    // the last matrix goes first, so that its memory serves the new rows (PressureSolver::solve)
+    PetscCall(solver_.releaseOperator());
+    if (A_) PetscCall(MatDestroy(&A_));
+  }
   PetscCall(PetscLogEventBegin(stepEvents().visc_rows, 0, 0, 0, 0));
   assembleViscousRows(ctx, dt, &rows_, &rhs, &shift);
   PetscCall(PetscLogEventEnd(stepEvents().visc_rows, 0, 0, 0, 0));
   const RowStats stats = rows_.stats(); // the matrix's norm, without reading it again
-  if (same_pattern && A_) {
+  if (!new_pattern) {
     // a Picard iteration: the pairs are those of the last call, only the values change
     PetscCall(updateMatrixValues(rows_, A_));
   } else {
-    if (A_) PetscCall(MatDestroy(&A_));
     PetscCall(assembleMatrix(comm_, &rows_, &A_));
     ++pattern_;
   }
