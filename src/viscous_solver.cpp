@@ -91,9 +91,10 @@ PetscErrorCode ViscousSolver::predictMatrixFree(const IsphContext &ctx, double d
   JacobiSweepNorms norms;
   // A sweep without kept coefficients builds the rows again (about 3 times a sweep that reads them);
   // keeping them costs one write a pair and their memory (160 MB at 400k particles, faulted in at the
-  // first step that keeps them). Water needs one sweep a step, two at the first: kept from a step's
-  // third sweep on, and from its first when the last step needed three or more.
-  buildViscousJacobiSystem(ctx, dt, x0, last_sweeps_ >= 3, &jacobi_, sweep_out_.data(), &norms);
+  // first step that keeps them). Water needs one sweep a step at the default rtol, and two at the
+  // first step, whose guess has no rate yet: the coefficients are kept from a step's third sweep on,
+  // and from its first when the last step needed two or more (the first solve's count does not count).
+  buildViscousJacobiSystem(ctx, dt, x0, last_sweeps_ >= 2, &jacobi_, sweep_out_.data(), &norms);
   // summed: the sweep's |b - A x|^2, |b|^2 and |x' - x|^2 per component, |x_ref|^2 (x_ref = v^n plus
   // the speed gravity gives in one step: the solve's floor is the matrix path's, rtol V |x_ref|,
   // LinearSolver::solve) and sum_i off_i^2; the largest: -margin (the smallest margin), off_i and the
@@ -179,7 +180,7 @@ PetscErrorCode ViscousSolver::predictMatrixFree(const IsphContext &ctx, double d
     PetscFunctionReturn(0);
   }
   *solved = true;
-  last_sweeps_ = sweep;
+  last_sweeps_ = last_sweeps_ == 0 ? 1 : sweep;
   report->matrix_free = true;
   report->row_builds = row_builds;
   report->iterations = static_cast<PetscInt>(dim * sweep);

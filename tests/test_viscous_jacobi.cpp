@@ -167,7 +167,8 @@ TEST_P(ViscousJacobi, SweepIsTheAssembledSystem) {
 // Newtonian default (1e-6), the sweep stops by the bound on its result's residual from step 2 on, and
 // the velocity is disturbed before step 6 (both runs alike) so that a step after a one-sweep step needs
 // another sweep and builds the rows again for it; run at 1e-10 the steps need 2-3 sweeps, so the rows'
-// coefficients are kept from the third sweep of step 1 and then read by later steps. Each path is
+// coefficients are kept from the third sweep of step 1 or from a step after a two-sweep step, and
+// read by later sweeps. Each path is
 // asserted taken.
 TEST_P(ViscousJacobi, WaterLikeChannelFollowsTheMatrixPath) {
   const int dim = GetParam();
@@ -205,12 +206,12 @@ TEST_P(ViscousJacobi, WaterLikeChannelFollowsTheMatrixPath) {
           EXPECT_LE(sweeps, 5);
           const int builds = s.lastViscousReport().row_builds;
           // the rule (viscous_solver.cpp): the coefficients are kept from a step's third sweep on, and
-          // from its first when the last step needed three or more
-          EXPECT_EQ(builds, last_sweeps >= 3 ? 1 : std::min(sweeps, 3)) << "step " << step;
+          // from its first when the last step needed two or more (the first step counting as one)
+          EXPECT_EQ(builds, last_sweeps >= 2 ? 1 : std::min(sweeps, 3)) << "step " << step;
           if (builds > 1) ++rebuilt;
           if (sweeps > builds) ++read_kept;
           most_sweeps = std::max(most_sweeps, sweeps);
-          last_sweeps = sweeps;
+          last_sweeps = step == 1 ? 1 : sweeps;
         }
       }
       const std::int64_t *id = s.store().integer(s.fields().id), *kind = s.store().integer(s.fields().kind);

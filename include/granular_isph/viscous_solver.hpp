@@ -103,7 +103,7 @@ private:
   PetscBool user_solver_ = PETSC_FALSE; // -visc_ksp_type or -visc_pc_type given
   std::function<PetscErrorCode()> refresh_ghosts_;
   ViscousJacobiSystem jacobi_;
-  int last_sweeps_ = 0; // of the last matrix-free solve (0: none yet)
+  int last_sweeps_ = 0; // of the last matrix-free solve (0: none yet; the first one counts as 1)
   std::vector<double> sweep_out_, guess_;
 };
 
