@@ -43,16 +43,28 @@ void ParticleStore::resize(std::size_t owned, std::size_t ghosts) {
 }
 
 void ParticleStore::permuteOwned(const std::vector<std::size_t> &order) {
+  const std::size_t n = order.size();
   for (auto &f : reals_) {
-    std::vector<double> next(f.ncomp * order.size());
-    for (std::size_t k = 0; k < order.size(); ++k)
-      std::memcpy(&next[f.ncomp * k], &f.data[f.ncomp * order[k]], sizeof(double) * f.ncomp);
+    const std::size_t c = static_cast<std::size_t>(f.ncomp);
+    if (spare_reals_.size() <= c) spare_reals_.resize(c + 1);
+    std::vector<double> &next = spare_reals_[c];
+    next.resize(c * n);
+    double *out = next.data();
+    const double *in = f.data.data();
+    if (c == 1) {
+      for (std::size_t k = 0; k < n; ++k) out[k] = in[order[k]];
+    } else if (c == 3) {
+      for (std::size_t k = 0; k < n; ++k)
+        for (std::size_t a = 0; a < 3; ++a) out[3 * k + a] = in[3 * order[k] + a];
+    } else {
+      for (std::size_t k = 0; k < n; ++k) std::memcpy(&out[c * k], &in[c * order[k]], sizeof(double) * c);
+    }
     f.data.swap(next);
   }
   for (auto &f : ints_) {
-    std::vector<std::int64_t> next(order.size());
-    for (std::size_t k = 0; k < order.size(); ++k) next[k] = f.data[order[k]];
-    f.data.swap(next);
+    spare_ints_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) spare_ints_[k] = f.data[order[k]];
+    f.data.swap(spare_ints_);
   }
   owned_ = order.size();
   ghosts_ = 0;

@@ -67,6 +67,11 @@ private:
   std::vector<RealField> reals_;
   std::vector<IntField> ints_;
   std::size_t owned_ = 0, ghosts_ = 0;
+  // permuteOwned writes into these and swaps them with the fields: the fields' old arrays are the next
+  // spares (one per component count), so a step allocates nothing and zero-fills nothing, and the
+  // ghosts appended after it fit in the capacity
+  std::vector<std::vector<double>> spare_reals_;
+  std::vector<std::int64_t> spare_ints_;
 };
 
 // The fields every scene has. Physics modules register their own fields on top.
