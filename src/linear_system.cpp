@@ -163,8 +163,8 @@ namespace {
 // (Recycling a destroyed matrix's arrays for the next one was tried: in runs of 5 to 10 steps the
 // kernel's zeroing of the recycled sets' pages cost more than fresh allocations; docs/performance.md.)
 struct CsrArrays {
-  std::vector<PetscInt> di, dj, oi, oj;
-  std::vector<PetscScalar> da, oa;
+  CsrVector<PetscInt> di, dj, oi, oj;
+  CsrVector<PetscScalar> da, oa;
 };
 PetscErrorCode destroyCsrArrays(void *p) {
   delete static_cast<CsrArrays *>(p);

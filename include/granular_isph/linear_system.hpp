@@ -11,7 +11,9 @@
 #include <petscksp.h>
 
 #include <cstdint>
+#include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace granular_isph {
@@ -29,9 +31,32 @@ struct RowStats {
   PetscReal min_margin = PETSC_MAX_REAL; // min (a_ii - sum_{j != i} |a_ij|) / a_ii, -1 where a_ii <= 0
 };
 
+// An allocator whose resize leaves new elements uninitialised: the row writers open room for a row's
+// entries and write them (openEntries), and zeroing that room first was one more pass over the rows.
+template <class T>
+struct UninitialisedAllocator : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = UninitialisedAllocator<U>;
+  };
+  UninitialisedAllocator() = default;
+  template <class U>
+  UninitialisedAllocator(const UninitialisedAllocator<U> &) {}
+  template <class U>
+  void construct(U *p) {
+    ::new (static_cast<void *>(p)) U;
+  }
+  template <class U, class... A>
+  void construct(U *p, A &&...args) {
+    ::new (static_cast<void *>(p)) U(std::forward<A>(args)...);
+  }
+};
+template <class T>
+using CsrVector = std::vector<T, UninitialisedAllocator<T>>;
+
 struct RowBuffer {
-  std::vector<PetscInt> di{0}, dj, oi{0}, oj;
-  std::vector<PetscScalar> da, oa;
+  CsrVector<PetscInt> di{0}, dj, oi{0}, oj;
+  CsrVector<PetscScalar> da, oa;
   // Columns of this rank's rows (the diagonal block); by default all columns, first = 0.
   void setColumnRange(PetscInt first, PetscInt end) {
     first_ = first;
