@@ -131,8 +131,9 @@ PetscErrorCode ViscousSolver::predictMatrixFree(const IsphContext &ctx, double d
   double residual = 0.0;
   int sweep = 1, row_builds = 1;
   for (; margin >= matrix_free_margin_; ++sweep) {
+    // the residual of the start and the change to the returned iterate: a NaN in either is in a sum
     PetscCheck(
-        std::isfinite(sums[0] + sums[1] + sums[2]), comm_, kSolveFailed,
+        std::isfinite(sums[0] + sums[1] + sums[2] + sums[6] + sums[7] + sums[8]), comm_, kSolveFailed,
         "step %lld: the visc solve failed: a non-finite residual in matrix-free Jacobi sweep %d; the last "
         "good output is intact. Try a smaller -dt, or -visc_matrix_free_margin 0 (the matrix path)",
         ctx.step, sweep);

@@ -2,6 +2,7 @@
 // sweep is the assembled system's (the residual b - A x and the margin equal those of the matrix of
 // assembleViscousRows), and a water-like channel solved with it follows the matrix path's run to the
 // solvers' tolerance.
+#include "granular_isph/errors.hpp"
 #include "granular_isph/simulation.hpp"
 #include "granular_isph/viscous_jacobi.hpp"
 #include "granular_isph/viscous_solver.hpp"
@@ -12,6 +13,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <string>
 
 using namespace granular_isph;
 
@@ -246,6 +248,33 @@ TEST_P(ViscousJacobi, WaterLikeChannelFollowsTheMatrixPath) {
           "max |dv| = %.2e (bound n rtol |v|_2 = %.2e; max |v| %.3g m/s; at most %d sweeps a step)\n",
           dim, rtol, steps, worst, bound, vmax, most_sweeps);
   }
+}
+
+// A non-finite velocity (one particle's) stops the matrix-free solve at its first sweep with a failed
+// step, on every rank, naming the system (the start's residual and the change to the returned iterate
+// are both checked; the step's retries start again from the same state and fail alike).
+TEST_P(ViscousJacobi, NonFiniteVelocityFailsTheStep) {
+  const int dim = GetParam();
+  installErrorHandler(); // the program's: a failed step returns its code instead of aborting
+  Config c = wallChannel(dim, "jacobi_nan");
+  c.dt = 0.01;
+  c.nu = 1e-4 * c.dx * c.dx / c.dt;
+  c.dt_retries = 1;
+  Simulation s(PETSC_COMM_WORLD, c);
+  ASSERT_EQ(s.setUp(), 0);
+  ASSERT_EQ(s.step(), 0);
+  EXPECT_TRUE(s.lastViscousReport().matrix_free);
+  const std::int64_t *kind = s.store().integer(s.fields().kind);
+  double *v = s.store().real(s.fields().velocity);
+  for (std::size_t i = 0; i < s.store().numOwned(); ++i)
+    if (kind[i] == kFluid) {
+      v[3 * i] = std::nan("");
+      break;
+    }
+  EXPECT_EQ(s.step(), kSolveFailed);
+  EXPECT_NE(std::string(lastInputErrorMessage()).find("matrix-free Jacobi sweep"), std::string::npos)
+      << lastInputErrorMessage();
+  PetscPopErrorHandler();
 }
 
 // The channel at nu dt / dx^2 = 1 (margin far below the rule): the first step's Jacobi build measures
