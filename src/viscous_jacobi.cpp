@@ -80,14 +80,17 @@ void viscousJacobiSweep(const IsphContext &ctx, const ViscousJacobiSystem &syste
   const int dim = ctx.config->dim;
   for (std::size_t k = 0; k < ctx.fluid.size(); ++k) {
     const std::size_t i = ctx.fluid[k];
-    // b_i + sum_j (-a_ij) x_j over all pairs: the coefficient is 0 for the ones that are not unknowns
-    double s[3] = {system.rhs[3 * k], system.rhs[3 * k + 1], system.rhs[3 * k + 2]};
+    // sum_j (-a_ij) x_j over all pairs (the coefficient is 0 for the ones that are not unknowns, and
+    // adding 0 changes no sum), then b_i: the build's order, so a sweep that reads the kept coefficients
+    // and one that builds the rows again give the same bits
+    double s[3] = {0, 0, 0};
     for (auto e = p.begin(i); e < p.end(i); ++e) {
       const double *xj = &x[3 * static_cast<std::size_t>(neighbour[e])];
       s[0] += c[e] * xj[0];
       s[1] += c[e] * xj[1];
       s[2] += c[e] * xj[2];
     }
+    for (int d = 0; d < dim; ++d) s[d] += system.rhs[3 * k + d];
     finishRow(system, k, dim, s, &x[3 * i], out, norms);
   }
 }

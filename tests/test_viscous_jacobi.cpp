@@ -69,10 +69,8 @@ TEST_P(ViscousJacobi, SweepIsTheAssembledSystem) {
   JacobiSweepNorms n_fused, n_plain;
   buildViscousJacobiSystem(ctx, c.dt, x.data(), true, &system, fused.data(), &n_fused);
   viscousJacobiSweep(ctx, system, x.data(), plain.data(), &n_plain);
-  double worst_iterate = 0.0;
-  for (std::size_t q = 0; q < fused.size(); ++q)
-    worst_iterate = std::max(worst_iterate, std::fabs(fused[q] - plain[q]));
-  EXPECT_LE(worst_iterate, 1e-14);
+  // the same sums in the same order: the same bits (a step may take either, by the coefficients rule)
+  EXPECT_EQ(fused, plain);
   // a build that keeps no coefficients makes the same sweep, bit for bit
   {
     ViscousJacobiSystem lean;
