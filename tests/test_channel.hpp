@@ -8,6 +8,11 @@
 
 namespace granular_isph {
 
+// A scratch output directory of one test run (per ctest process, so parallel tests do not collide).
+inline std::string scratchDir(const std::string &name) {
+  return "/tmp/granular_isph_test_" + name + "_" + std::to_string(getppid());
+}
+
 inline Config wallChannel(int dim, const std::string &name) {
   Config c;
   c.dim = dim;
@@ -27,7 +32,7 @@ inline Config wallChannel(int dim, const std::string &name) {
   walls.faces = {false, false, true, true, false, false};
   c.boxes.push_back(walls);
   c.free_surface_method = FreeSurfaceMethod::None;
-  c.output_dir = "/tmp/granular_isph_test_" + name + "_" + std::to_string(getppid());
+  c.output_dir = scratchDir(name);
   c.output_interval = 1e9;
   return c;
 }

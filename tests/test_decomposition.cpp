@@ -3,6 +3,7 @@
 // images), so neighbour counts equal those of 1 rank; halo gather/scatter; 200 steps of rigid
 // rotation keep the id set and trigger a repartition on 2 ranks.
 #include "granular_isph/simulation.hpp"
+#include "test_channel.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,15 +11,10 @@
 #include <cmath>
 #include <cstdlib>
 #include <map>
-#include <unistd.h>
 
 using namespace granular_isph;
 
 namespace {
-std::string scratchDir(const std::string &name) {
-  return std::string("/tmp/granular_isph_test_") + name + "_" + std::to_string(getppid());
-}
-
 Config periodicChannel(int dim) {
   Config c;
   c.dim = dim;

@@ -226,7 +226,9 @@ TEST_P(ViscousJacobi, WaterLikeChannelFollowsTheMatrixPath) {
     }
     ASSERT_EQ(PetscOptionsClearValue(nullptr, "-visc_ksp_rtol"), 0);
     EXPECT_GE(rebuilt, 1) << "no step built its rows again";
-    if (rtol < 1e-8) EXPECT_GE(read_kept, 1) << "no sweep read kept coefficients";
+    if (rtol < 1e-8) {
+      EXPECT_GE(read_kept, 1) << "no sweep read kept coefficients";
+    }
     double worst = 0.0;
     ASSERT_EQ(velocity[0].size(), velocity[1].size());
     for (const auto &[k, u] : velocity[0])

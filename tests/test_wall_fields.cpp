@@ -5,10 +5,9 @@
 #include "granular_isph/boundary.hpp"
 #include "granular_isph/neighbors.hpp"
 #include "granular_isph/simulation.hpp"
+#include "test_channel.hpp"
 
 #include <gtest/gtest.h>
-
-#include <unistd.h>
 
 using namespace granular_isph;
 
@@ -33,7 +32,7 @@ TEST(WallFields, FromTheFluidSideEqualTheWallsOwnRows) {
   walls.hi = {0.4, 0.25, 0};
   walls.faces = {true, true, true, false, false, false};
   c.boxes.push_back(walls);
-  c.output_dir = "/tmp/granular_isph_test_wall_fields_" + std::to_string(getppid());
+  c.output_dir = scratchDir("wall_fields");
   c.output_interval = 1e9;
   Simulation s(PETSC_COMM_WORLD, c);
   ASSERT_EQ(s.setUp(), 0);
