@@ -483,10 +483,11 @@ PetscErrorCode LinearSolver::setUp(MPI_Comm comm, const std::string &prefix, KSP
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode LinearSolver::releaseOperator() {
+PetscErrorCode LinearSolver::releaseOperator(Mat *A) {
   PetscFunctionBeginUser;
   PetscCall(KSPSetOperators(ksp_, nullptr, nullptr));
   op_ = nullptr;
+  if (*A) PetscCall(MatDestroy(A));
   PetscFunctionReturn(0);
 }
 

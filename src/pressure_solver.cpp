@@ -167,8 +167,7 @@ PetscErrorCode PressureSolver::solve(const IsphContext &ctx, double dt, PetscInt
   const bool consistent = ctx.config->ppe_laplacian == PpeLaplacian::Consistent && surface_total > 0;
   // the last step's matrix goes first: the new rows then reuse its memory (the first step faulted in
   // a second matrix's worth, 190 MB at 400k particles, while the set-up's was still held)
-  PetscCall(solver_.releaseOperator());
-  if (A_) PetscCall(MatDestroy(&A_));
+  PetscCall(solver_.releaseOperator(&A_));
   PetscCall(PetscLogEventBegin(stepEvents().ppe_rows, 0, 0, 0, 0));
   assemblePressureRows(ctx, dt, consistent, &rows_, &rhs);
   PetscCall(PetscLogEventEnd(stepEvents().ppe_rows, 0, 0, 0, 0));

@@ -324,11 +324,8 @@ PetscErrorCode ViscousSolver::predict(const IsphContext &ctx, double dt, PetscIn
   }
   std::vector<double> rhs, shift;
   const bool new_pattern = !(same_pattern && A_);
-  if (new_pattern) {
-    // the last matrix goes first, so that its memory serves the new rows (PressureSolver::solve)
-    PetscCall(solver_.releaseOperator());
-    if (A_) PetscCall(MatDestroy(&A_));
-  }
+  // the last matrix goes first, so that its memory serves the new rows (PressureSolver::solve)
+  if (new_pattern) PetscCall(solver_.releaseOperator(&A_));
   PetscCall(PetscLogEventBegin(stepEvents().visc_rows, 0, 0, 0, 0));
   assembleViscousRows(ctx, dt, &rows_, &rhs, &shift);
   PetscCall(PetscLogEventEnd(stepEvents().visc_rows, 0, 0, 0, 0));

@@ -236,10 +236,10 @@ public:
   // The next setOperator builds a fresh preconditioner whatever the reuse rule says (a step retried
   // after a failed solve: its rows are numbered like the failed attempt's, not like rows_before says).
   void discardPreconditioner() { discard_ = true; }
-  // Lets go of the current operator (the KSP's references to it and to a surrogate built from it are
-  // dropped; a reused preconditioner is kept), so that its memory can serve the assembly of the next
-  // one; the next setOperator must come before a solve.
-  PetscErrorCode releaseOperator();
+  // Lets go of the current operator: the KSP's references to it and to a surrogate built from it are
+  // dropped (a reused preconditioner is kept) and the caller's, *A, is destroyed, so that its memory
+  // can serve the assembly of the next one; the next setOperator must come before a solve.
+  PetscErrorCode releaseOperator(Mat *A);
   // Sets a new operator (the preconditioner is rebuilt once for it, or reused: setReuse). rows_before:
   // for every local row, the global row it had in the operator of the previous call (< 0: none);
   // null: unknown (the preconditioner is rebuilt).
