@@ -1,5 +1,6 @@
 """Helpers for the tests that run the granular_isph executable (paths come from ctest's environment)."""
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -26,8 +27,15 @@ def run(options, ranks=1, check=True, timeout=600):
     return proc
 
 
+# The runs' directories of this test: removed by report() when every check passed (a 3D dam break
+# writes 260 MB; repeated ctest runs filled a disk), kept when one failed or GISPH_KEEP_SCRATCH=1.
+_scratch_dirs = []
+
+
 def scratch(prefix):
-    return tempfile.mkdtemp(prefix=f"gisph_{prefix}_")
+    path = tempfile.mkdtemp(prefix=f"gisph_{prefix}_")
+    _scratch_dirs.append(path)
+    return path
 
 
 def steps(output_dir):
@@ -70,4 +78,10 @@ def report(results):
     for name, ok in results:
         print(("PASS " if ok else "FAIL ") + name)
     print(f"{len(results) - len(failed)} passed, {len(failed)} failed")
+    if failed or os.environ.get("GISPH_KEEP_SCRATCH") == "1":
+        for path in _scratch_dirs:
+            print(f"kept run directory {path}")
+    else:
+        for path in _scratch_dirs:
+            shutil.rmtree(path, ignore_errors=True)
     return 1 if failed else 0

@@ -12,13 +12,14 @@ import math
 import os
 import subprocess
 import sys
-import tempfile
 
 import h5py
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tools"))
 from flume_case import to_lab  # noqa: E402
+import gisph_testlib as lib  # noqa: E402
 
 TOOL = os.path.join(os.path.dirname(__file__), "..", "tools", "flume_deposit.py")
 ANGLE, DX, RHO = 45.0, 0.01, 1379.0
@@ -76,7 +77,7 @@ def run_tool(directory, csv_path):
 
 def main():
     results = []
-    base = tempfile.mkdtemp(prefix="gisph_deposit_tool_")
+    base = lib.scratch("deposit_tool")
     # at rest at 30 deg from t = 1 s (moving before), outputs every 0.5 s to 7 s
     n = 15
     speeds = [0.5, 0.2] + [0.0] * (n - 2)
@@ -99,11 +100,7 @@ def main():
     write_output(os.path.join(base, "moving"), [30.0] * 4, [0.5] * 4)
     out = subprocess.run([sys.executable, TOOL, os.path.join(base, "moving")], capture_output=True, text=True)
     results.append(("a deposit still moving is reported as not at rest", "does not come to rest" in out.stdout))
-    failed = [name for name, ok in results if not ok]
-    for name, ok in results:
-        print(("PASS " if ok else "FAIL ") + name)
-    print(f"{len(results) - len(failed)} passed, {len(failed)} failed")
-    return 1 if failed else 0
+    return lib.report(results)
 
 
 if __name__ == "__main__":
