@@ -17,7 +17,7 @@ PetscErrorCode PressureSolver::setUp(MPI_Comm comm, PpeLaplacian laplacian) {
   comm_ = comm;
   // the consistent Laplacian is not symmetric near a free surface: GMRES; the Morris one is: CG
   PetscCall(
-      solver_.setUp(comm, "ppe_", laplacian == PpeLaplacian::Consistent ? KSPGMRES : KSPCG, kDefaultRtol));
+      solver_.setUp(comm, "ppe_", laplacian == PpeLaplacian::Consistent ? KSPGMRES : KSPCG, kPressureRtol));
   PetscCall(PetscOptionsHasName(nullptr, "ppe_", "-ksp_type", &user_ksp_type_));
   PetscFunctionReturn(0);
 }

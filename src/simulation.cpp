@@ -80,7 +80,7 @@ PetscErrorCode Simulation::setFromOptions() {
                          config_.viscosity_scheme == ViscosityScheme::Implicit;
     PetscCall(visc_.setUp(comm_, coupled, config_.visc_pc_matrix, config_.visc_pc_matrix_threshold,
                           config_.visc_jacobi_margin,
-                          rheology_->needsShearRate() ? kDefaultRtol : kNewtonianViscousRtol));
+                          rheology_->needsShearRate() ? kNonlinearViscousRtol : kNewtonianViscousRtol));
     PetscCall(ppe_.setUp(comm_, config_.ppe_laplacian));
     ppe_.linearSolver().setPcMatrix(config_.ppe_pc_matrix, config_.ppe_pc_matrix_threshold);
     visc_.setReuse(config_.visc_pc_reuse, config_.visc_pc_reuse_growth);

@@ -7,7 +7,7 @@
    benchmarks.md section 1.2 (t / tau_1 = 0.222 ... 9.87), with dt = tau_1 / 100;
  - the series itself reproduces the tabulated u/v0 of benchmarks.md to 1e-4;
  - rank independence: 2 ranks equal 1 rank to 100 rtol u_max (rtol the viscous solve's default of a
-   Newtonian scene, 1e-6: 1e-4 u_max; the pressure solve's 1e-8 is tighter);
+   Newtonian scene, 1e-6: 1e-4 u_max; the pressure solve's default is the same);
  - implicit against explicit at nu dt / dx^2 = 10: implicit matches the steady profile within 1 %,
    explicit detects its instability and stops with one line and a non-zero exit."""
 import os
@@ -24,7 +24,7 @@ CASE = os.path.join(lib.INPUT_DIR, "poiseuille_2d_newtonian.opts")
 F, NU, L = 1000.0 / 0.6 / 1000.0, 0.1, 0.13
 UMAX = F * L**2 / (8 * NU)
 # default -visc_ksp_rtol of a Newtonian scene (kNewtonianViscousRtol, include/granular_isph/linear_system.hpp);
-# the channel's flow is the viscous solve's, and -ppe_ksp_rtol (1e-8) is tighter
+# the channel's flow is the viscous solve's; -ppe_ksp_rtol's default is the same (kPressureRtol)
 RTOL = 1e-6
 TAU1 = L**2 / (np.pi**2 * NU)
 # benchmarks.md 1.2 (Morris set, tau_1 = 0.1013 s): t [s] -> u/v0 at y/L = 0.10, 0.25, 0.50

@@ -66,9 +66,11 @@ def main():
     # the ISPH step with a force probe: fields and probes/<name>.csv continue bit for bit when every step
     # builds its own preconditioners; with the default reuse across steps (-visc_pc_reuse,
     # -ppe_pc_reuse) a restart builds fresh ones where the straight run reuses older ones, so the runs
-    # agree to solver tolerance (viscous rtol 1e-6, this Newtonian tank's default; pressure 1e-8): within
-    # 1e-6 dx, 1e-6 g dt, 1e-6 rho g H and 1e-6 of the probe force (measured: 7.5e-8 dx, 3.0e-7 g dt,
-    # 2.1e-7 rho g H, 2.9e-7; at viscous rtol 1e-8 1.6e-9 dx, 3.2e-9 g dt, 1.7e-9 rho g H, 2.5e-9)
+    # agree to solver tolerance: within 100 rtol (dx, g dt, rho g H, probe force), rtol 1e-6 the default of
+    # both solves in this Newtonian tank, as the rank-independence tests take it (measured with pressure
+    # rtol 1e-6, session 31: 1.0e-6 dx, 5.1e-6 g dt, 1.3e-6 rho g H, 2.7e-6; with 1e-8, before: 7.5e-8,
+    # 3.0e-7, 2.1e-7, 2.9e-7)
+    reuse_limit = 100 * 1e-6
     tank = ["-dim", "2", "-dx", "0.02", "-nu", "0.01", "-domain_lo", "-0.07,-0.07", "-domain_hi", "0.47,0.4",
             "-wall_box_0", "0,0,0.4,0.3", "-wall_box_0_faces", "xlo,ylo", "-solid_box_0", "0.4,-0.06,0.46,0.3",
             "-solid_box_0_kind", "structure", "-fluid_box_0", "0,0,0.4,0.2", "-dt", "0.01", "-output_interval", "0.05"]
@@ -98,10 +100,10 @@ def main():
                "probe": np.abs(probe[0][:, 1] - probe[1][:, 1]).max() / np.abs(probe[0][:, 1]).max()}
         print("ISPH restart, default reuse, largest differences:",
               ", ".join(f"{k} {v:.2g}" for k, v in dev.items()))
-        results.append((f"ISPH with a probe, {label}: 10 steps straight == 5 + restart + 5 within 1e-6 "
+        results.append((f"ISPH with a probe, {label}: 10 steps straight == 5 + restart + 5 within {reuse_limit:.0e} "
                         "(dx, g dt, rho g H, probe force)",
                         a["attrs"]["step"] == b["attrs"]["step"] and np.array_equal(a["id"], b["id"])
-                        and all(v <= 1e-6 for v in dev.values()) and len(probe[1]) == 10))
+                        and all(v <= reuse_limit for v in dev.values()) and len(probe[1]) == 10))
     # a checkpoint without the viscous guess's field (written with -visc_guess velocity, as by a version
     # before it) restarts with the default guess: from v^n at the first step, so to solver tolerance
     older = lib.scratch("isph_without_guess_field")

@@ -79,8 +79,9 @@ PREAMBLE = """\
   symmetric; GMRES for the full-stress system), `-ppe_ksp_type cg` or `gmres` (the consistent Laplacian
   is not symmetric near a free surface), BoomerAMG for both (the viscous components together by a block
   SSOR-CG where its matrix is diagonally dominant, `-visc_jacobi_margin`, and by Jacobi sweeps without a
-  matrix where it is nearly the identity, as water's is, `-visc_matrix_free_margin`), and `-ppe_ksp_rtol 1e-8`,
-  `-visc_ksp_rtol 1e-6` in a Newtonian scene and `1e-8` with any other rheology (docs/theory.md 9.1),
+  matrix where it is nearly the identity, as water's is, `-visc_matrix_free_margin`), and `-ppe_ksp_rtol 1e-6`
+  (1e-8 before session 31), `-visc_ksp_rtol 1e-6` in a Newtonian scene and `1e-8` with any other
+  rheology (docs/theory.md 9.1),
   each also accepting a residual below rtol times the size of the solution (docs/theory.md 9.8).
   `-options_left` is read by PETSc only when the program ends, so the check reports it as unused;
   give `-check_unused_options false` with it.

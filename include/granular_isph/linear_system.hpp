@@ -183,18 +183,24 @@ struct SolveReport {
   KSPConvergedReason reason = KSP_CONVERGED_ITERATING;
 };
 
-// Default relative tolerance of both systems (-visc_ksp_rtol, -ppe_ksp_rtol). The Poiseuille rtol sweep
-// (docs/verification.md) shows no change of the error below 1e-6; 1e-8 keeps two decades of margin and
-// needs about a quarter fewer iterations than 1e-10 (docs/performance.md).
-constexpr PetscReal kDefaultRtol = 1e-8;
+// Default relative tolerance of the viscous system where a rheology makes the viscosity depend on the
+// flow (-visc_ksp_rtol). The Poiseuille rtol sweep (docs/verification.md) shows no change of the error
+// below 1e-6; 1e-8 keeps two decades of margin for the Picard residual measured with these solves.
+constexpr PetscReal kNonlinearViscousRtol = 1e-8;
 // Default -visc_ksp_rtol of a constant-viscosity (Newtonian) scene: that linear viscous step does not
 // need the margin. Against rtol 1e-10 the 50k sloshing tank's velocities after 40 steps differ by at
 // most 8.8e-6 of the largest speed with it, as with 1e-8 (8.7e-6: the pressure solve's tolerance sets
 // that), while 1e-5 gives 4.2e-5; the 2D Poiseuille's steady error is the same to three digits at dt
 // 1e-3, 1e-4 and 1e-5 s; the tank's viscous iterations fall by 28 % (docs/performance.md "Session 25").
-// A rheology whose viscosity depends on the flow keeps kDefaultRtol: its Picard residual
+// A rheology whose viscosity depends on the flow keeps kNonlinearViscousRtol: its Picard residual
 // (-visc_picard_rtol, down to 1e-6 in the tests) is measured with these solves.
 constexpr PetscReal kNewtonianViscousRtol = 1e-6;
+// Default -ppe_ksp_rtol (1e-8 until session 30). From 1e-10 to 1e-6 the 2D and 3D dam breaks' fronts
+// move by at most 0.15 % and their volumes by 0.013 points, in no order with the tolerance (a chaotic
+// flow's spread), while the PPE needs 38-41 % fewer iterations than at 1e-8; what grows is the drift
+// between two runs, a median of 1e-4 of the largest speed after 200 steps of the 50k tank
+// (docs/theory.md 9.2 "The pressure solve's tolerance").
+constexpr PetscReal kPressureRtol = 1e-6;
 
 class LinearSolver {
 public:
