@@ -252,7 +252,10 @@ namespace {
 // V L_i sum_j dp_j F_ij x_ij, and L_i is the same for every pair, so it is applied once to the sum
 // (3 products a pair instead of 12). Wall pairs take wallPressureDifference. Shared by the passes that
 // take the sum on their own (pressureGradient) and inside another pass over the same pairs (the
-// correction matrices').
+// correction matrices'). A particle without a fluid neighbour, a droplet, has no pressure gradient:
+// the wall rule's p_w - p_i = rho0 g . (x_w - x_i) stands for the fluid between the particle and the
+// wall, and with none there it held the droplet in the air against gravity anywhere within a support
+// of a wall (docs/theory.md 9.3 "Droplets"); wall contact stops it at the wall instead.
 class PressureGradientSum {
 public:
   PressureGradientSum(const IsphContext &ctx, const double *field, std::size_t i)
@@ -260,12 +263,13 @@ public:
   void add(std::int64_t e, std::size_t j, const double *xij) {
     const bool fluid = kind_[j] == kFluid;
     wall_ = wall_ || !fluid;
+    fluid_ = fluid_ || fluid;
     const double dp = fluid ? field_[j] - field_[i_] : wallPressureDifference(ctx_, i_, j, xij);
     for (int a = 0; a < 3; ++a) sum_[a] += dp * F_[e] * xij[a];
   }
   void finish(const double *Li, double *grad) const {
     correctedKernelGradient(Li, ctx_.volume, sum_, grad);
-    for (int a = ctx_.config->dim; a < 3; ++a) grad[a] = 0.0;
+    for (int a = fluid_ ? ctx_.config->dim : 0; a < 3; ++a) grad[a] = 0.0;
   }
   bool wallNeighbour() const { return wall_; } // whether any neighbour is not fluid
 
@@ -275,7 +279,7 @@ private:
   const std::int64_t *kind_;
   std::size_t i_;
   double sum_[3] = {0.0, 0.0, 0.0};
-  bool wall_ = false;
+  bool wall_ = false, fluid_ = false;
 };
 
 // pressureGradient, with each_pair(e, j, x_ij) called for every pair e of i (a caller's sums over the

@@ -23,7 +23,7 @@ foreach(script test_output.py test_restart.py test_bad_input.py test_cases_smoke
                test_poiseuille.py test_poiseuille_3d.py test_hydrostatic.py test_bingham.py test_bingham_pipe.py
                test_shear_cell.py test_granular_rest.py test_dam_break.py test_column.py test_flume.py
                test_inclined_layer.py test_dt_retry.py test_flume_deposit_tool.py test_many_ranks.py
-               test_dam_break_3d.py)
+               test_dam_break_3d.py test_droplet.py)
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME ${name} COMMAND ${GRANULAR_ISPH_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/${script})
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "${run_env}" WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
