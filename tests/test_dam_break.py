@@ -8,7 +8,7 @@ particles, 2-45 s on 2 ranks), to t = 0.31 s (T = t sqrt(2 g / a) = 3.07).
    particles off the surface drifts by about 0.2 % without any compression, because the depleted
    second layer grows in share as the fluid thins).
 Known to fail today (docs/theory.md section 9.9): the front leads the experiment by +10.8, +13.2 and
-+17.1 % at T = 1.9, 2.3 and 2.7 (dx 1 cm) while it stays within 4.3 % of K&O's MPS computation, which
++17.0 % at T = 1.9, 2.3 and 2.7 (dx 1 cm) while it stays within 4.3 % of K&O's MPS computation, which
 leads the experiment by +11 to +22 % there; the volume passes (0.04 %). So ctest registers this script
 twice: test_dam_break (every check; DISABLED until the requirement is met or restated) and
 test_dam_break_guard (`--without-experiment`: the experimental front comparison is printed as INFO and
