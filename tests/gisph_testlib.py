@@ -50,6 +50,12 @@ def steps_csv(output_dir):
         return list(csv.DictReader(f))
 
 
+def steps_columns(output_dir):
+    """The columns of OUTPUT_DIR/steps.csv as float arrays, by column name."""
+    rows = steps_csv(output_dir)
+    return {name: np.array([float(r[name]) for r in rows]) for name in (rows[0].keys() if rows else [])}
+
+
 def read_step(output_dir, step=None):
     """All datasets and attributes of one step (default: the last), rows sorted by particle id."""
     with h5py.File(os.path.join(output_dir, "fields.h5"), "r") as f:

@@ -29,18 +29,11 @@ DT = 1e-3  # the case file's -dt
 CAP = ["-visc_ksp_max_it", "12", "-visc_guess", "velocity", "-visc_ksp_rtol", "1e-8"]
 
 
-def read_steps_csv(output_dir):
-    with open(os.path.join(output_dir, "steps.csv")) as f:
-        header = f.readline().strip().split(",")
-        rows = np.array([[float(v) for v in line.split(",")] for line in f if line.strip()])
-    return {name: rows[:, k] for k, name in enumerate(header)}
-
-
 def main():
     results = []
     out = lib.scratch("dt_retry")
     lib.run(["-options_file", CASE, *CAP, "-output_dir", out, "-log_interval", "100000"], ranks=2)
-    s = read_steps_csv(out)
+    s = lib.steps_columns(out)
     retried = s["retries"] > 0
     results.append((f"failed steps were retried: {int(retried.sum())} of {len(retried)} steps, up to "
                     f"{int(s['retries'].max())} retries", retried.any() and s["retries"].max() <= 3))
