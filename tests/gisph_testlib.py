@@ -16,6 +16,10 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 from gisph_env import mpi_env  # noqa: E402  (the environment of tools/mpi_env.sh)
 
 ENV = mpi_env()
+# The default rtol of both solves in a Newtonian scene (kNewtonianViscousRtol and kPressureRtol,
+# include/granular_isph/linear_system.hpp): the tests that compare two runs "to solver tolerance" allow
+# 100 times it.
+NEWTONIAN_RTOL = 1e-6
 
 
 def run(options, ranks=1, check=True, timeout=600):

@@ -16,7 +16,7 @@ import gisph_testlib as lib
 CASE = os.path.join(lib.INPUT_DIR, "poiseuille_3d_newtonian.opts")
 F, NU, R = 1000.0 / 0.6 / 1000.0, 0.1, 0.065
 UMAX = F * R**2 / (4 * NU)
-RTOL = 1e-6  # the default of both solves in a Newtonian scene (viscous and, since session 31, pressure)
+RTOL = lib.NEWTONIAN_RTOL
 STEPS = 30
 
 

@@ -23,9 +23,8 @@ import poiseuille_check as pc
 CASE = os.path.join(lib.INPUT_DIR, "poiseuille_2d_newtonian.opts")
 F, NU, L = 1000.0 / 0.6 / 1000.0, 0.1, 0.13
 UMAX = F * L**2 / (8 * NU)
-# default -visc_ksp_rtol of a Newtonian scene (kNewtonianViscousRtol, include/granular_isph/linear_system.hpp);
-# the channel's flow is the viscous solve's; -ppe_ksp_rtol's default is the same (kPressureRtol)
-RTOL = 1e-6
+# the channel's flow is the viscous solve's; its default rtol is the pressure solve's too
+RTOL = lib.NEWTONIAN_RTOL
 TAU1 = L**2 / (np.pi**2 * NU)
 # benchmarks.md 1.2 (Morris set, tau_1 = 0.1013 s): t [s] -> u/v0 at y/L = 0.10, 0.25, 0.50
 TABLE = {0.0225: (0.10037, 0.16192, 0.17862), 0.0450: (0.15488, 0.28144, 0.33877),

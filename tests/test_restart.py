@@ -70,7 +70,7 @@ def main():
     # both solves in this Newtonian tank, as the rank-independence tests take it (measured with pressure
     # rtol 1e-6, session 31: 1.0e-6 dx, 5.1e-6 g dt, 1.3e-6 rho g H, 2.7e-6; with 1e-8, before: 7.5e-8,
     # 3.0e-7, 2.1e-7, 2.9e-7)
-    reuse_limit = 100 * 1e-6
+    reuse_limit = 100 * lib.NEWTONIAN_RTOL
     tank = ["-dim", "2", "-dx", "0.02", "-nu", "0.01", "-domain_lo", "-0.07,-0.07", "-domain_hi", "0.47,0.4",
             "-wall_box_0", "0,0,0.4,0.3", "-wall_box_0_faces", "xlo,ylo", "-solid_box_0", "0.4,-0.06,0.46,0.3",
             "-solid_box_0_kind", "structure", "-fluid_box_0", "0,0,0.4,0.2", "-dt", "0.01", "-output_interval", "0.05"]
